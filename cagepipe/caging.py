@@ -1,0 +1,196 @@
+"""Free-space components of the C-space (6-connected, θ periodic), caging regions, verdict.
+
+The free component that reaches the grid border is the escape to infinity; every other free
+component is a caging region. The object is caged when the largest region holds more than n_b
+boxes (paper: n_b = 25).
+
+When the formation has rotational symmetry of order m (a rectangle: m = 2), only n_θ/m slices
+are built. The full C-space is m stacked copies of them; copy c's last slice touches copy c+1's
+first. Components are labelled once on the built slices, then joined across that seam over the
+m copies with a graph on (label, copy) pairs, which gives the same regions and sizes as
+labelling the full grid.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import cc3d
+import cv2
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from cagepipe.cspace import (
+    Grid,
+    MetaObjects,
+    Obstacles,
+    OfflineMap,
+    meta_objects,
+    rebuild_obstacles,
+)
+from cagepipe.polygon import Polygon
+
+OBSTACLE = -1
+ESCAPE = 0
+
+
+@dataclass(frozen=True, eq=False)
+class CageResult:
+    """Outcome of one caging test.
+
+    Attributes
+    ----------
+    caged : bool
+        Largest caging region has more than `n_b` boxes.
+    regions : (R,) int64 ndarray
+        Box count of every caging region, largest first (full grid, all n_θ slices).
+    n_b : int
+        Threshold used.
+    grid : Grid
+    elapsed_ms : dict[str, float]
+        Wall time of each on-line phase: rasterise, rebuild, label, total.
+    obstacles : Obstacles
+        The rebuilt C-obstacle (built slices, cropped).
+    order : int
+        Symmetry order m used.
+    """
+
+    caged: bool
+    regions: np.ndarray
+    n_b: int
+    grid: Grid
+    elapsed_ms: dict[str, float]
+    obstacles: Obstacles
+    order: int
+    _crop_labels: np.ndarray = field(repr=False)
+    _node_region: np.ndarray = field(repr=False)
+
+    @property
+    def largest_region(self) -> int:
+        """Box count of the largest caging region (0 when there is none)."""
+        return int(self.regions[0]) if len(self.regions) else 0
+
+    def labels(self) -> np.ndarray:
+        """Full-grid label map, (n_θ, n_x, n_y) int32.
+
+        OBSTACLE (-1) for C-obstacle boxes, ESCAPE (0) for the component reaching the border,
+        k = 1..R for the k-th largest caging region (matching `regions[k-1]`).
+        """
+        g = self.grid
+        nl = int(self._crop_labels.max()) + 1
+        out = np.full(g.shape, ESCAPE, dtype=np.int32)
+        i0, j0 = self.obstacles.crop
+        ni, nj = self._crop_labels.shape[1:]
+        per = g.ntheta // self.order
+        for c in range(self.order):
+            block = self._node_region[self._crop_labels + c * nl]
+            block[self.obstacles.occupied] = OBSTACLE
+            out[c * per : (c + 1) * per, i0 : i0 + ni, j0 : j0 + nj] = block
+        return out
+
+    def to_json(self) -> dict:
+        """The verdict as printed by `cagepipe cage`."""
+        return {
+            "caged": bool(self.caged),
+            "largest_region": self.largest_region,
+            "regions": [int(r) for r in self.regions],
+            "n_b": self.n_b,
+            "grid": self.grid.describe(),
+            "symmetry_order": self.order,
+            "elapsed_ms": {k: round(v, 3) for k, v in self.elapsed_ms.items()},
+        }
+
+
+def _escape_by_slice(occupied: np.ndarray) -> np.ndarray:
+    """Free boxes joined to the crop border within their own θ slice (certain escapes)."""
+    escape = np.empty_like(occupied)
+    image = np.empty(occupied.shape[1:], np.uint8)
+    mask = np.zeros((occupied.shape[1] + 2, occupied.shape[2] + 2), np.uint8)
+    for t in range(occupied.shape[0]):
+        image[:] = occupied[t]
+        mask[:] = 0
+        cv2.floodFill(image, mask, (0, 0), 2, flags=4)
+        escape[t] = image == 2
+    return escape
+
+
+def label_regions(obstacles: Obstacles, order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Caging regions of the full C-space from the built slices of `obstacles`.
+
+    A free box can only be caged if its own θ slice encloses it, so each slice is first
+    flood-filled from the crop border; the enclosed free boxes are labelled in 3-D
+    (6-connected); labels touching a slice-escape box across θ are escapes; the rest are
+    joined over the θ seam and the m copies.
+
+    Returns
+    -------
+    crop_labels : (n_θ/m, I, J) uint32 ndarray
+        cc3d labels of the enclosed free boxes of the crop (0 elsewhere).
+    node_region : (m·(N+1),) int32 ndarray
+        Region id (ESCAPE, or 1..R by size) of node (label, copy) = label + copy·(N+1).
+    regions : (R,) int64 ndarray
+        Region sizes in boxes, largest first.
+    """
+    occupied = obstacles.occupied
+    escape = _escape_by_slice(occupied)
+    enclosed = ~(occupied | escape)
+    labels, n = cc3d.connected_components(enclosed.view(np.uint8), connectivity=6, return_N=True)
+    nl = n + 1
+    if n == 0:
+        return labels, np.full(order, ESCAPE, np.int32), np.zeros(0, np.int64)
+    sizes = np.bincount(labels[enclosed], minlength=nl).astype(np.int64)
+    # copies are identical, so the θ neighbour across the seam is the wrapped slice
+    near_escape = np.roll(escape, 1, axis=0) | np.roll(escape, -1, axis=0)
+    leaks = np.zeros(nl, bool)
+    leaks[np.unique(labels[near_escape & enclosed])] = True
+    leaks[0] = True
+    top, bottom = labels[-1].ravel(), labels[0].ravel()
+    both = (top > 0) & (bottom > 0)
+    pairs = np.unique(top[both].astype(np.int64) * nl + bottom[both])
+    src = np.concatenate([pairs // nl + c * nl for c in range(order)])
+    dst = np.concatenate([pairs % nl + ((c + 1) % order) * nl for c in range(order)])
+    nodes = order * nl
+    graph = coo_matrix((np.ones(len(src), np.int8), (src, dst)), shape=(nodes, nodes))
+    _, comp = connected_components(graph, directed=False)
+    comp_size = np.bincount(comp, weights=np.tile(sizes, order)).astype(np.int64)
+    comp_leaks = np.bincount(comp, weights=np.tile(leaks, order)) > 0
+    cages = np.flatnonzero(~comp_leaks)
+    by_size = cages[np.argsort(-comp_size[cages], kind="stable")]
+    comp_region = np.full(len(comp_size), ESCAPE, dtype=np.int32)
+    comp_region[by_size] = np.arange(1, len(by_size) + 1, dtype=np.int32)
+    return labels, comp_region[comp], comp_size[by_size]
+
+
+def cage_test(
+    polygon: Polygon,
+    omap: OfflineMap,
+    *,
+    n_b: int = 25,
+    certified: bool = False,
+    meta: MetaObjects | None = None,
+) -> CageResult:
+    """Decide whether `polygon` is caged by the formation of `omap` (on-line phase).
+
+    `meta` may carry the object's meta-objects from an earlier test on the same lattice and
+    finger radius (they do not depend on the finger offsets), saving the rasterisation.
+    """
+    t0 = time.perf_counter()
+    if meta is None:
+        meta = meta_objects(polygon, omap, certified=certified)
+    t1 = time.perf_counter()
+    obstacles = rebuild_obstacles(meta, omap, certified=certified)
+    t2 = time.perf_counter()
+    crop_labels, node_region, regions = label_regions(obstacles, omap.order)
+    t3 = time.perf_counter()
+    elapsed = {
+        "rasterise": (t1 - t0) * 1e3,
+        "rebuild": (t2 - t1) * 1e3,
+        "label": (t3 - t2) * 1e3,
+        "total": (t3 - t0) * 1e3,
+    }
+    caged = bool(len(regions) and regions[0] > n_b)
+    return CageResult(
+        caged, regions, n_b, omap.grid, elapsed, obstacles, omap.order, crop_labels, node_region
+    )

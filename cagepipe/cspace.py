@@ -1,0 +1,277 @@
+"""The formation's discretised C-space (x, y, θ): grid geometry, off-line mapping, on-line rebuild.
+
+Paper, section III-B: the off-line phase maps, for every θ slice, where one meta-object cell of
+the object lands in C-space (the finger offsets, in lattice cells); the on-line phase rasterises
+the object into meta-objects and rebuilds the C-obstacle by summing (OR-ing) the mapped copies.
+
+Box (t, i, j) has centre configuration
+x_i = -L + (i + ½)·c,  y_j = -L + (j + ½)·c,  θ_t = t·Δθ,  with c = 2L/n_x and Δθ = 2π/n_θ.
+A box is an obstacle when its centre configuration puts a finger centre inside the object
+dilated by the finger radius. The meta-object lattice is `supersample` times finer than the
+grid (odd factor, so that box centres fall on meta-object centres); finger offsets are rounded
+to that lattice, so a finger position is exact to within c / (supersample·√2).
+
+Certified mode marks a box only when the whole box collides for some finger: the finger-centre
+positions over the box lie within ρ_k = c/√2 + |f_k|·Δθ/2 (+ two meta-cell diagonals for the
+rounding of offsets and of the raster) of the centre position, so the box is marked when the
+dilated object contains that disc. A caged verdict then holds for the continuous problem.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import edt
+import numpy as np
+
+from cagepipe.errors import GridError
+from cagepipe.formation import Formation
+from cagepipe.polygon import Polygon, rasterise
+
+
+@dataclass(frozen=True)
+class Grid:
+    """C-space grid of n_x × n_y × n_θ boxes over [-L, L]² × [0, 2π).
+
+    Attributes
+    ----------
+    nx, ny, ntheta : int
+        Boxes along x, y and θ (paper: 150 × 150 × 144).
+    extent_mm : float
+        Half-width L of the x–y range (default 100 mm).
+    """
+
+    nx: int = 150
+    ny: int = 150
+    ntheta: int = 144
+    extent_mm: float = 100.0
+
+    def __post_init__(self) -> None:
+        for name in ("nx", "ny", "ntheta"):
+            value = getattr(self, name)
+            if int(value) != value or value < 4:
+                raise GridError(f"grid {name} must be an integer >= 4, got {value}")
+        if self.nx != self.ny:
+            raise GridError(f"grid must have square boxes: nx == ny, got {self.nx} and {self.ny}")
+        if not (np.isfinite(self.extent_mm) and self.extent_mm > 0):
+            raise GridError(f"grid extent L must be > 0 mm, got {self.extent_mm}")
+
+    @property
+    def cell_mm(self) -> float:
+        """Box side c in x and y (mm)."""
+        return 2.0 * self.extent_mm / self.nx
+
+    @property
+    def dtheta_rad(self) -> float:
+        """Box size Δθ in θ (rad)."""
+        return 2.0 * np.pi / self.ntheta
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """Array shape (n_θ, n_x, n_y) of every C-space map."""
+        return (self.ntheta, self.nx, self.ny)
+
+    def x_mm(self) -> np.ndarray:
+        """Box-centre x coordinates, (n_x,) mm."""
+        return -self.extent_mm + (np.arange(self.nx) + 0.5) * self.cell_mm
+
+    def y_mm(self) -> np.ndarray:
+        """Box-centre y coordinates, (n_y,) mm."""
+        return -self.extent_mm + (np.arange(self.ny) + 0.5) * self.cell_mm
+
+    def theta_rad(self) -> np.ndarray:
+        """Box-centre θ values, (n_θ,) rad."""
+        return np.arange(self.ntheta) * self.dtheta_rad
+
+    def configuration(self, index: tuple[int, int, int]) -> tuple[float, float, float]:
+        """Centre (x_mm, y_mm, θ_rad) of box (t, i, j)."""
+        t, i, j = index
+        c = self.cell_mm
+        return (
+            -self.extent_mm + (i + 0.5) * c,
+            -self.extent_mm + (j + 0.5) * c,
+            (t % self.ntheta) * self.dtheta_rad,
+        )
+
+    def box_of(self, x_mm: float, y_mm: float, theta_rad: float) -> tuple[int, int, int]:
+        """Index (t, i, j) of the box containing configuration (x, y, θ)."""
+        c = self.cell_mm
+        i = int(np.floor((x_mm + self.extent_mm) / c))
+        j = int(np.floor((y_mm + self.extent_mm) / c))
+        t = int(np.round(theta_rad / self.dtheta_rad)) % self.ntheta
+        return t, i, j
+
+    def describe(self) -> dict:
+        """JSON-ready description."""
+        return {
+            "nx": self.nx,
+            "ny": self.ny,
+            "ntheta": self.ntheta,
+            "extent_mm": self.extent_mm,
+            "cell_mm": self.cell_mm,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class OfflineMap:
+    """The off-line mapping of one formation on one grid.
+
+    Attributes
+    ----------
+    grid : Grid
+    formation : Formation
+    supersample : int
+        Meta-object lattice refinement s (odd); meta-cell size c/s.
+    order : int
+        Rotational symmetry order m of the finger set used (n_θ divisible by m); only the first
+        n_θ/m slices are built and labelled, the rest are copies.
+    offsets : (n_θ/m, K, 2) int64 ndarray
+        Finger offsets R(θ_t)·f_k in meta-cells, per slice and finger.
+    certify_radius_mm : (K,) float64 ndarray
+        ρ_k of the certified rule for finger k.
+    """
+
+    grid: Grid
+    formation: Formation
+    supersample: int
+    order: int
+    offsets: np.ndarray
+    certify_radius_mm: np.ndarray
+
+    @property
+    def nslices(self) -> int:
+        """Number of θ slices that are built (n_θ / order)."""
+        return self.grid.ntheta // self.order
+
+    @property
+    def meta_mm(self) -> float:
+        """Meta-object cell size c/s (mm)."""
+        return self.grid.cell_mm / self.supersample
+
+
+def offline_map(
+    formation: Formation, grid: Grid, *, supersample: int = 3, use_symmetry: bool = True
+) -> OfflineMap:
+    """Build the off-line mapping of `formation` on `grid` (once per formation, reused)."""
+    if supersample < 1 or supersample % 2 == 0:
+        raise GridError(f"supersample must be an odd integer >= 1, got {supersample}")
+    order = formation.rotation_order() if use_symmetry else 1
+    while grid.ntheta % order:
+        order //= 2
+    nslices = grid.ntheta // order
+    theta = grid.theta_rad()[:nslices]
+    c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
+    fx, fy = formation.offsets_mm[:, 0], formation.offsets_mm[:, 1]
+    meta = grid.cell_mm / supersample
+    offsets = np.stack([c * fx - s * fy, s * fx + c * fy], axis=-1) / meta
+    radius = np.hypot(fx, fy)
+    certify = grid.cell_mm / np.sqrt(2) + radius * grid.dtheta_rad / 2 + 2 * np.sqrt(2) * meta
+    # snap away float noise, then round half away from zero: odd-symmetric, so the slices of a
+    # symmetric formation repeat exactly whether or not the symmetry is used
+    snapped = np.round(offsets, 9)
+    cells = (np.sign(snapped) * np.floor(np.abs(snapped) + 0.5)).astype(np.int64)
+    return OfflineMap(grid, formation, supersample, order, cells, certify)
+
+
+@dataclass(frozen=True, eq=False)
+class MetaObjects:
+    """An object's meta-objects: its raster on the meta-object lattice, cropped to its bounds.
+
+    Attributes
+    ----------
+    rasters : dict[float, (H, W) bool ndarray]
+        Raster per required depth (0: the dilated object itself; ρ > 0: the cells at least ρ mm
+        inside the dilated object, for the certified rule).
+    origin : (2,) int
+        Meta-lattice index of raster cell (0, 0); meta-cell u has centre -L + (u + ½)·c/s.
+    """
+
+    rasters: dict[float, np.ndarray]
+    origin: tuple[int, int]
+
+
+def meta_objects(polygon: Polygon, omap: OfflineMap, *, certified: bool = False) -> MetaObjects:
+    """Decompose the object, dilated by the finger radius, into meta-objects on omap's lattice."""
+    grid, meta = omap.grid, omap.meta_mm
+    r_f = omap.formation.finger_radius_mm
+    x0, y0, x1, y1 = polygon.bounds_mm
+    pad = r_f + 2 * meta
+    lo = np.floor((np.array([x0, y0]) - pad + grid.extent_mm) / meta).astype(int)
+    hi = np.ceil((np.array([x1, y1]) + pad + grid.extent_mm) / meta).astype(int) + 1
+    origin_mm = (lo * meta - grid.extent_mm).astype(float)
+    shape = tuple(int(v) for v in hi - lo)
+    inside = rasterise(
+        polygon, origin_mm=tuple(origin_mm), pixel_mm=meta, shape=shape, dilate_mm=r_f
+    )
+    if not certified:
+        return MetaObjects({0.0: inside}, (int(lo[0]), int(lo[1])))
+    depth_mm = edt.edt(inside, black_border=True) * meta
+    rasters = {float(rho): depth_mm >= rho for rho in np.unique(omap.certify_radius_mm)}
+    return MetaObjects(rasters, (int(lo[0]), int(lo[1])))
+
+
+@dataclass(frozen=True, eq=False)
+class Obstacles:
+    """The rebuilt C-obstacle on a crop of the built slices.
+
+    Attributes
+    ----------
+    occupied : (n_θ/m, I, J) bool ndarray
+        Obstacle boxes of slices 0..n_θ/m-1 inside the crop.
+    crop : (i0, j0)
+        Grid index of crop box (0, 0); every box outside the crop is free.
+    """
+
+    occupied: np.ndarray
+    crop: tuple[int, int]
+
+
+def rebuild_obstacles(meta: MetaObjects, omap: OfflineMap, *, certified: bool = False) -> Obstacles:
+    """On-line C-obstacle: OR the meta-object raster shifted by every mapped finger offset.
+
+    Box (t, i, j) looks up meta-cell s·(i, j) + (s-1)/2 + offset_{t,k} for every finger k, so
+    each (t, k) pair is one block copy of the raster's sub-lattice of phase (base mod s).
+    Raises GridError when the C-obstacle reaches the grid border (grid too small).
+    """
+    grid, s = omap.grid, omap.supersample
+    keys = omap.certify_radius_mm if certified else np.zeros(len(omap.formation.offsets_mm))
+    origin = np.asarray(meta.origin)
+    fingers = [k for k, key in enumerate(keys) if meta.rasters[float(key)].any()]
+    if not fingers:
+        return Obstacles(np.zeros((omap.nslices, 3, 3), bool), (grid.nx // 2, grid.ny // 2))
+    base = (s - 1) // 2 + omap.offsets[:, fingers] - origin  # (T, K, 2) raster index of box 0
+    first = -(base // s)  # first box whose meta-cell lies in the raster
+    phase = base % s
+    sublattices = {}
+    for key in {float(keys[k]) for k in fingers}:
+        raster = meta.rasters[key]
+        sublattices[key] = [
+            [np.ascontiguousarray(raster[a::s, b::s]) for b in range(s)] for a in range(s)
+        ]
+    counts = np.array(
+        [
+            [sublattices[float(keys[k])][p][q].shape for p in range(s) for q in range(s)]
+            for k in fingers
+        ]
+    ).reshape(len(fingers), s, s, 2)
+    n = counts[np.arange(len(fingers))[None, :], phase[..., 0], phase[..., 1]]  # (T, K, 2)
+    crop_lo = first.min(axis=(0, 1)) - 1
+    crop_hi = (first + n).max(axis=(0, 1)) + 1
+    size = np.array([grid.nx, grid.ny])
+    if np.any(crop_lo < 0) or np.any(crop_hi > size):
+        over = max(int(-crop_lo.min()), int((crop_hi - size).max()), 0)
+        raise GridError(
+            f"grid too small for object plus formation: the C-obstacle needs about "
+            f"±{grid.extent_mm + grid.cell_mm * over:.0f} mm but the grid extent is "
+            f"±{grid.extent_mm:g} mm (raise --extent)"
+        )
+    occupied = np.zeros((omap.nslices, *(crop_hi - crop_lo)), dtype=bool)
+    subs = [sublattices[float(keys[k])] for k in fingers]
+    for t, (at_t, phase_t) in enumerate(
+        zip((first - crop_lo).tolist(), phase.tolist(), strict=True)
+    ):
+        target = occupied[t]
+        for lattice, (a, b), (p, q) in zip(subs, at_t, phase_t, strict=True):
+            sub = lattice[p][q]
+            target[a : a + sub.shape[0], b : b + sub.shape[1]] |= sub
+    return Obstacles(occupied, (int(crop_lo[0]), int(crop_lo[1])))

@@ -1,0 +1,33 @@
+"""One error root for the project; every message names the bad input and what is valid."""
+
+
+class CagepipeError(Exception):
+    """Root of every error cagepipe raises on bad input or an impossible request."""
+
+
+class PolygonError(CagepipeError, ValueError):
+    """A polygon's vertices are unusable (too few, not finite, zero area)."""
+
+
+class FormationError(CagepipeError, ValueError):
+    """A finger formation or hand description is invalid."""
+
+
+class GridError(CagepipeError, ValueError):
+    """A C-space grid is invalid, or too small for the object plus the formation."""
+
+
+class InputFileError(CagepipeError):
+    """An input file is missing, unreadable, or not in the expected format."""
+
+
+class CaptureError(CagepipeError):
+    """A capture (MCAP recording) cannot be read or holds no usable data."""
+
+
+class PlanError(CagepipeError):
+    """A grasp plan cannot be made or read."""
+
+
+class KinematicsError(CagepipeError):
+    """A pose is unreachable, or a joint value is outside its limit."""

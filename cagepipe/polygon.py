@@ -1,0 +1,166 @@
+"""The object polygon: a validated value type, rasterisation onto a lattice, exact geometry.
+
+All lengths are millimetres in the planning (plate) frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import cv2
+import numpy as np
+import shapely
+
+from cagepipe.errors import PolygonError
+from cagepipe.files import read_json
+
+_MIN_AREA_MM2 = 1e-9
+_SUBPIXEL_BITS = 8
+
+
+@dataclass(frozen=True, eq=False)
+class Polygon:
+    """A simple (possibly non-convex, possibly self-touching) polygon.
+
+    Attributes
+    ----------
+    vertices_mm : (N, 2) float64 ndarray
+        Boundary vertices in order (either orientation), N >= 3, not repeated at the end.
+        Several vertices may coincide (e.g. at the centre, as the random generator makes).
+    """
+
+    vertices_mm: np.ndarray
+
+    def __post_init__(self) -> None:
+        v = np.asarray(self.vertices_mm, dtype=np.float64)
+        if v.ndim != 2 or v.shape[1] != 2:
+            raise PolygonError(
+                f"polygon vertices must be a list of [x, y] pairs, got shape {v.shape}"
+            )
+        if len(v) >= 2 and np.array_equal(v[0], v[-1]):
+            v = v[:-1]
+        if len(v) < 3:
+            raise PolygonError(f"polygon needs at least 3 vertices, got {len(v)}")
+        if not np.all(np.isfinite(v)):
+            bad = int(np.flatnonzero(~np.all(np.isfinite(v), axis=1))[0])
+            raise PolygonError(f"polygon vertex {bad} is not finite: {v[bad].tolist()}")
+        if abs(_shoelace(v)) < _MIN_AREA_MM2:
+            raise PolygonError("polygon has zero area")
+        v.setflags(write=False)
+        object.__setattr__(self, "vertices_mm", v)
+
+    @property
+    def area_mm2(self) -> float:
+        """Enclosed area in mm² (shoelace, orientation-free)."""
+        return abs(_shoelace(self.vertices_mm))
+
+    @property
+    def bounds_mm(self) -> tuple[float, float, float, float]:
+        """(x_min, y_min, x_max, y_max) in mm."""
+        lo = self.vertices_mm.min(axis=0)
+        hi = self.vertices_mm.max(axis=0)
+        return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
+    @cached_property
+    def geometry(self) -> shapely.Polygon | shapely.MultiPolygon:
+        """Exact shapely geometry; a self-touching ring is split into its valid parts."""
+        geom = shapely.Polygon(self.vertices_mm)
+        if not geom.is_valid:
+            geom = shapely.make_valid(geom)
+            geom = shapely.union_all([g for g in shapely.get_parts(geom) if g.area > 0])
+        shapely.prepare(geom)
+        return geom
+
+    def transformed(
+        self, x_mm: float, y_mm: float, theta_rad: float, mirror: bool = False
+    ) -> Polygon:
+        """Rigid motion (optionally mirrored in y first): p' = R(θ)·M·p + (x, y)."""
+        v = self.vertices_mm.copy()
+        if mirror:
+            v[:, 1] = -v[:, 1]
+        c, s = np.cos(theta_rad), np.sin(theta_rad)
+        rot = np.array([[c, -s], [s, c]])
+        return Polygon(v @ rot.T + np.array([x_mm, y_mm]))
+
+    def to_json(self) -> dict:
+        """The `{"vertices": [[x, y], ...]}` form read by `cagepipe cage --polygon`."""
+        return {"vertices": self.vertices_mm.tolist()}
+
+
+def _shoelace(v: np.ndarray) -> float:
+    x, y = v[:, 0], v[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+def polygon_from_json(obj: object, *, source: str = "polygon") -> Polygon:
+    """Build a Polygon from a decoded `{"vertices": [[x, y], ...]}` object.
+
+    Raises PolygonError naming `source` when the object is not of that form.
+    """
+    if not isinstance(obj, dict) or "vertices" not in obj:
+        raise PolygonError(f"{source}: expected an object with a 'vertices' list")
+    try:
+        vertices = np.asarray(obj["vertices"], dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise PolygonError(f"{source}: 'vertices' must be [[x, y], ...] numbers ({exc})") from None
+    try:
+        return Polygon(vertices)
+    except PolygonError as exc:
+        raise PolygonError(f"{source}: {exc}") from None
+
+
+def read_polygon(path: str | Path) -> Polygon:
+    """Read a polygon JSON file (`{"vertices": [[x, y], ...]}`, mm)."""
+    return polygon_from_json(read_json(path), source=str(path))
+
+
+def contains(polygon: Polygon, xy_mm: np.ndarray) -> np.ndarray:
+    """Whether each point (…, 2) lies in the closed polygon; vectorised, exact."""
+    xy = np.asarray(xy_mm, dtype=np.float64)
+    return shapely.intersects_xy(polygon.geometry, xy[..., 0], xy[..., 1])
+
+
+def distance(polygon: Polygon, xy_mm: np.ndarray) -> np.ndarray:
+    """Euclidean distance (mm) from each point (…, 2) to the polygon (0 inside); exact."""
+    xy = np.asarray(xy_mm, dtype=np.float64)
+    points = shapely.points(xy[..., 0], xy[..., 1])
+    return shapely.distance(polygon.geometry, points)
+
+
+def rasterise(
+    polygon: Polygon,
+    *,
+    origin_mm: tuple[float, float],
+    pixel_mm: float,
+    shape: tuple[int, int],
+    dilate_mm: float = 0.0,
+) -> np.ndarray:
+    """Sample the polygon, dilated by `dilate_mm`, at pixel centres of a lattice.
+
+    Pixel (u, v) has its centre at origin_mm + ((u + 0.5), (v + 0.5)) * pixel_mm; axis 0 is x,
+    axis 1 is y. A pixel is set when its centre lies in the (dilated) polygon, up to OpenCV's
+    sub-pixel edge rounding (1/256 pixel).
+
+    Returns
+    -------
+    (shape) bool ndarray
+    """
+    geom = polygon.geometry if dilate_mm <= 0 else polygon.geometry.buffer(dilate_mm, quad_segs=16)
+    image = np.zeros(shape[::-1], dtype=np.uint8)  # rows = y, cols = x for OpenCV
+    scale = float(1 << _SUBPIXEL_BITS)
+    origin = np.asarray(origin_mm, dtype=np.float64)
+
+    def to_pixels(coords: np.ndarray) -> np.ndarray:
+        p = (np.asarray(coords)[:, :2] - origin) / pixel_mm - 0.5
+        return np.round(p * scale).astype(np.int32)
+
+    for part in shapely.get_parts(geom):
+        cv2.fillPoly(
+            image, [to_pixels(part.exterior.coords)], 1, lineType=cv2.LINE_8, shift=_SUBPIXEL_BITS
+        )
+        holes = [to_pixels(ring.coords) for ring in part.interiors]
+        if holes:
+            cv2.fillPoly(image, holes, 0, lineType=cv2.LINE_8, shift=_SUBPIXEL_BITS)
+    return image.T.astype(bool)
