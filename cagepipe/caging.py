@@ -116,7 +116,9 @@ def _escape_by_slice(occupied: np.ndarray) -> np.ndarray:
     return escape
 
 
-def label_regions(obstacles: Obstacles, order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def label_regions(
+    obstacles: Obstacles, order: int, *, uncounted: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Caging regions of the full C-space from the built slices of `obstacles`.
 
     A free box can only be caged if its own θ slice encloses it, so each slice is first
@@ -131,7 +133,8 @@ def label_regions(obstacles: Obstacles, order: int) -> tuple[np.ndarray, np.ndar
     node_region : (m·(N+1),) int32 ndarray
         Region id (ESCAPE, or 1..R by size) of node (label, copy) = label + copy·(N+1).
     regions : (R,) int64 ndarray
-        Region sizes in boxes, largest first.
+        Region sizes in boxes, largest first; boxes set in `uncounted` (same shape as
+        obstacles.occupied) belong to their region but are not counted.
     """
     occupied = obstacles.occupied
     escape = _escape_by_slice(occupied)
@@ -140,7 +143,8 @@ def label_regions(obstacles: Obstacles, order: int) -> tuple[np.ndarray, np.ndar
     nl = n + 1
     if n == 0:
         return labels, np.full(order, ESCAPE, np.int32), np.zeros(0, np.int64)
-    sizes = np.bincount(labels[enclosed], minlength=nl).astype(np.int64)
+    counted = enclosed if uncounted is None else enclosed & ~uncounted
+    sizes = np.bincount(labels[counted], minlength=nl).astype(np.int64)
     # copies are identical, so the θ neighbour across the seam is the wrapped slice
     near_escape = np.roll(escape, 1, axis=0) | np.roll(escape, -1, axis=0)
     leaks = np.zeros(nl, bool)
@@ -163,6 +167,17 @@ def label_regions(obstacles: Obstacles, order: int) -> tuple[np.ndarray, np.ndar
     return labels, comp_region[comp], comp_size[by_size]
 
 
+def _maybe_colliding(meta: MetaObjects, omap: OfflineMap, certain: Obstacles) -> np.ndarray:
+    """Boxes of `certain`'s crop that are not certainly free (certified rule)."""
+    if not certain.occupied.any():
+        return np.zeros_like(certain.occupied)
+    maybe = rebuild_obstacles(meta, omap, margin=-1)
+    di = certain.crop[0] - maybe.crop[0]
+    dj = certain.crop[1] - maybe.crop[1]
+    ni, nj = certain.occupied.shape[1:]
+    return maybe.occupied[:, di : di + ni, dj : dj + nj]
+
+
 def cage_test(
     polygon: Polygon,
     omap: OfflineMap,
@@ -180,9 +195,10 @@ def cage_test(
     if meta is None:
         meta = meta_objects(polygon, omap, certified=certified)
     t1 = time.perf_counter()
-    obstacles = rebuild_obstacles(meta, omap, certified=certified)
+    obstacles = rebuild_obstacles(meta, omap, margin=1 if certified else 0)
+    uncounted = _maybe_colliding(meta, omap, obstacles) if certified else None
     t2 = time.perf_counter()
-    crop_labels, node_region, regions = label_regions(obstacles, omap.order)
+    crop_labels, node_region, regions = label_regions(obstacles, omap.order, uncounted=uncounted)
     t3 = time.perf_counter()
     elapsed = {
         "rasterise": (t1 - t0) * 1e3,

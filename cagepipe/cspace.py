@@ -11,10 +11,12 @@ dilated by the finger radius. The meta-object lattice is `supersample` times fin
 grid (odd factor, so that box centres fall on meta-object centres); finger offsets are rounded
 to that lattice, so a finger position is exact to within c / (supersample·√2).
 
-Certified mode marks a box only when the whole box collides for some finger: the finger-centre
-positions over the box lie within ρ_k = c/√2 + |f_k|·Δθ/2 (+ two meta-cell diagonals for the
-rounding of offsets and of the raster) of the centre position, so the box is marked when the
-dilated object contains that disc. A caged verdict then holds for the continuous problem.
+Certified mode bounds the whole box instead of its centre: over a box, finger k's centre stays
+within ρ_k = c/√2 + |f_k|·Δθ/2 (+ two meta-cell diagonals for the rounding of offsets and of the
+raster) of its position at the box centre. A box is an obstacle only when, for some finger, the
+dilated object contains that disc (the whole box collides); a box is certainly free when no
+finger's disc meets the dilated object. Regions are enclosed by certain obstacles and count only
+certainly-free boxes, so a caged verdict holds for the continuous problem.
 """
 
 from __future__ import annotations
@@ -180,8 +182,8 @@ class MetaObjects:
     Attributes
     ----------
     rasters : dict[float, (H, W) bool ndarray]
-        Raster per required depth (0: the dilated object itself; ρ > 0: the cells at least ρ mm
-        inside the dilated object, for the certified rule).
+        Raster per signed margin m (mm) of the dilated object D: m = 0 is D itself; m = +ρ the
+        cells at least ρ inside D; m = -ρ the cells within ρ of D (for the certified rule).
     origin : (2,) int
         Meta-lattice index of raster cell (0, 0); meta-cell u has centre -L + (u + ½)·c/s.
     """
@@ -195,7 +197,7 @@ def meta_objects(polygon: Polygon, omap: OfflineMap, *, certified: bool = False)
     grid, meta = omap.grid, omap.meta_mm
     r_f = omap.formation.finger_radius_mm
     x0, y0, x1, y1 = polygon.bounds_mm
-    pad = r_f + 2 * meta
+    pad = r_f + 2 * meta + (float(omap.certify_radius_mm.max()) if certified else 0.0)
     lo = np.floor((np.array([x0, y0]) - pad + grid.extent_mm) / meta).astype(int)
     hi = np.ceil((np.array([x1, y1]) + pad + grid.extent_mm) / meta).astype(int) + 1
     origin_mm = (lo * meta - grid.extent_mm).astype(float)
@@ -206,7 +208,11 @@ def meta_objects(polygon: Polygon, omap: OfflineMap, *, certified: bool = False)
     if not certified:
         return MetaObjects({0.0: inside}, (int(lo[0]), int(lo[1])))
     depth_mm = edt.edt(inside, black_border=True) * meta
-    rasters = {float(rho): depth_mm >= rho for rho in np.unique(omap.certify_radius_mm)}
+    gap_mm = edt.edt(~inside) * meta
+    rasters = {}
+    for rho in np.unique(omap.certify_radius_mm):
+        rasters[float(rho)] = depth_mm >= rho
+        rasters[-float(rho)] = gap_mm <= rho
     return MetaObjects(rasters, (int(lo[0]), int(lo[1])))
 
 
@@ -226,15 +232,18 @@ class Obstacles:
     crop: tuple[int, int]
 
 
-def rebuild_obstacles(meta: MetaObjects, omap: OfflineMap, *, certified: bool = False) -> Obstacles:
+def rebuild_obstacles(meta: MetaObjects, omap: OfflineMap, *, margin: int = 0) -> Obstacles:
     """On-line C-obstacle: OR the meta-object raster shifted by every mapped finger offset.
+
+    margin 0 builds the plain C-obstacle; +1 the boxes that certainly collide, -1 the boxes
+    that may collide (certified rule, needs meta-objects made with certified=True).
 
     Box (t, i, j) looks up meta-cell s·(i, j) + (s-1)/2 + offset_{t,k} for every finger k, so
     each (t, k) pair is one block copy of the raster's sub-lattice of phase (base mod s).
     Raises GridError when the C-obstacle reaches the grid border (grid too small).
     """
     grid, s = omap.grid, omap.supersample
-    keys = omap.certify_radius_mm if certified else np.zeros(len(omap.formation.offsets_mm))
+    keys = margin * omap.certify_radius_mm
     origin = np.asarray(meta.origin)
     fingers = [k for k, key in enumerate(keys) if meta.rasters[float(key)].any()]
     if not fingers:

@@ -64,7 +64,11 @@ def closed(vertices: np.ndarray) -> np.ndarray:
 
 
 def log_polygon(
-    rec: rr.RecordingStream | None, entity: str, vertices_mm: np.ndarray, *, static: bool = False,
+    rec: rr.RecordingStream | None,
+    entity: str,
+    vertices_mm: np.ndarray,
+    *,
+    static: bool = False,
     color=(230, 160, 40),
 ) -> None:
     """A polygon outline (mm) as a closed 2-D line strip."""
