@@ -103,17 +103,18 @@ class CageResult:
         }
 
 
-def _escape_by_slice(occupied: np.ndarray) -> np.ndarray:
-    """Free boxes joined to the crop border within their own θ slice (certain escapes)."""
-    escape = np.empty_like(occupied)
-    image = np.empty(occupied.shape[1:], np.uint8)
-    mask = np.zeros((occupied.shape[1] + 2, occupied.shape[2] + 2), np.uint8)
-    for t in range(occupied.shape[0]):
-        image[:] = occupied[t]
-        mask[:] = 0
-        cv2.floodFill(image, mask, (0, 0), 2, flags=4)
-        escape[t] = image == 2
-    return escape
+def _flood_slices(occupied: np.ndarray) -> np.ndarray:
+    """Per θ slice, mark free boxes joined to the crop border within their own slice.
+
+    Returns a uint8 array like `occupied`: 1 obstacle, 2 slice escape (certain escape), 0 free
+    and enclosed by its own slice (a caging candidate). The slices are stacked into one image
+    and flood-filled once: every slice's border ring is free (the crop keeps a free margin), so
+    the fill enters each slice only through its own border.
+    """
+    t, ni, nj = occupied.shape
+    image = occupied.reshape(t * ni, nj).astype(np.uint8)
+    cv2.floodFill(image, None, (0, 0), 2, flags=4)
+    return image.reshape(t, ni, nj)
 
 
 def label_regions(
@@ -136,19 +137,28 @@ def label_regions(
         Region sizes in boxes, largest first; boxes set in `uncounted` (same shape as
         obstacles.occupied) belong to their region but are not counted.
     """
-    occupied = obstacles.occupied
-    escape = _escape_by_slice(occupied)
-    enclosed = ~(occupied | escape)
-    labels, n = cc3d.connected_components(enclosed.view(np.uint8), connectivity=6, return_N=True)
+    flood = _flood_slices(obstacles.occupied)
+    enclosed = flood == 0
+    crop_labels = np.zeros(flood.shape, np.uint32)
+    footprint = enclosed.any(axis=0)
+    if not footprint.any():
+        return crop_labels, np.full(order, ESCAPE, np.int32), np.zeros(0, np.int64)
+    rows = np.flatnonzero(footprint.any(axis=1))
+    cols = np.flatnonzero(footprint.any(axis=0))
+    box = np.s_[:, rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1]
+    inner, escape = np.ascontiguousarray(enclosed[box]), flood[box] == 2  # cc3d needs contiguity
+    labels, n = cc3d.connected_components(inner.view(np.uint8), connectivity=6, return_N=True)
+    crop_labels[box] = labels
     nl = n + 1
-    if n == 0:
-        return labels, np.full(order, ESCAPE, np.int32), np.zeros(0, np.int64)
-    counted = enclosed if uncounted is None else enclosed & ~uncounted
+    counted = inner if uncounted is None else inner & ~uncounted[box]
     sizes = np.bincount(labels[counted], minlength=nl).astype(np.int64)
-    # copies are identical, so the θ neighbour across the seam is the wrapped slice
-    near_escape = np.roll(escape, 1, axis=0) | np.roll(escape, -1, axis=0)
+    # a label leaks when a θ neighbour is a slice escape; copies are identical, so the
+    # neighbour across the seam is the wrapped slice
+    t, i, j = np.nonzero(inner)
+    nt = inner.shape[0]
+    touches = escape[(t + 1) % nt, i, j] | escape[(t - 1) % nt, i, j]
     leaks = np.zeros(nl, bool)
-    leaks[np.unique(labels[near_escape & enclosed])] = True
+    leaks[labels[t[touches], i[touches], j[touches]]] = True
     leaks[0] = True
     top, bottom = labels[-1].ravel(), labels[0].ravel()
     both = (top > 0) & (bottom > 0)
@@ -164,7 +174,7 @@ def label_regions(
     by_size = cages[np.argsort(-comp_size[cages], kind="stable")]
     comp_region = np.full(len(comp_size), ESCAPE, dtype=np.int32)
     comp_region[by_size] = np.arange(1, len(by_size) + 1, dtype=np.int32)
-    return labels, comp_region[comp], comp_size[by_size]
+    return crop_labels, comp_region[comp], comp_size[by_size]
 
 
 def _maybe_colliding(meta: MetaObjects, omap: OfflineMap, certain: Obstacles) -> np.ndarray:
