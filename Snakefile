@@ -11,6 +11,12 @@ validate(config, "workflow/schemas/config.schema.yaml")
 
 
 include: "workflow/rules/common.smk"
+include: "workflow/rules/shapes.smk"
+include: "workflow/rules/capture.smk"
+include: "workflow/rules/plan.smk"
+include: "workflow/rules/study.smk"
+include: "workflow/rules/replay.smk"
+include: "workflow/rules/robustness.smk"
 
 
 rule all:

@@ -90,6 +90,47 @@ class CageResult:
             out[c * per : (c + 1) * per, i0 : i0 + ni, j0 : j0 + nj] = block
         return out
 
+    def region_at(self, box: tuple[int, int, int]) -> int:
+        """Label of box (t, i, j) as in `labels()`, without building the full map."""
+        t, i, j = box
+        i0, j0 = self.obstacles.crop
+        ni, nj = self._crop_labels.shape[1:]
+        if not (0 <= i - i0 < ni and 0 <= j - j0 < nj):
+            return ESCAPE
+        per = self.grid.ntheta // self.order
+        copy, slice_t = divmod(t % self.grid.ntheta, per)
+        if self.obstacles.occupied[slice_t, i - i0, j - j0]:
+            return OBSTACLE
+        nl = int(self._crop_labels.max()) + 1
+        return int(self._node_region[self._crop_labels[slice_t, i - i0, j - j0] + copy * nl])
+
+    def region_boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every caging-region box, without building the full label map.
+
+        Returns
+        -------
+        flat : (B,) int64 ndarray
+            Sorted flat indices into the (n_θ, n_x, n_y) grid.
+        region : (B,) int32 ndarray
+            Their region ids k = 1..R, as in `labels()`.
+        """
+        g = self.grid
+        nl = int(self._crop_labels.max()) + 1
+        i0, j0 = self.obstacles.crop
+        per = g.ntheta // self.order
+        enclosed = np.flatnonzero(self._crop_labels)
+        cc = self._crop_labels.ravel()[enclosed].astype(np.int64)
+        t, i, j = np.unravel_index(enclosed, self._crop_labels.shape)
+        flat, region = [], []
+        for c in range(self.order):
+            ids = self._node_region[cc + c * nl]
+            keep = ids > 0
+            index = (t[keep] + c * per, i[keep] + i0, j[keep] + j0)
+            flat.append(np.ravel_multi_index(index, g.shape))
+            region.append(ids[keep])
+        # flatnonzero() is in C order and copy c holds slices c·per.., so the result is sorted
+        return np.concatenate(flat), np.concatenate(region).astype(np.int32)
+
     def to_json(self) -> dict:
         """The verdict as printed by `cagepipe cage`."""
         return {

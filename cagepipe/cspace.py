@@ -12,23 +12,26 @@ grid (odd factor, so that box centres fall on meta-object centres); finger offse
 to that lattice, so a finger position is exact to within c / (supersample·√2).
 
 Certified mode bounds the whole box instead of its centre: over a box, finger k's centre stays
-within ρ_k = c/√2 + |f_k|·Δθ/2 (+ two meta-cell diagonals for the rounding of offsets and of the
-raster) of its position at the box centre. A box is an obstacle only when, for some finger, the
-dilated object contains that disc (the whole box collides); a box is certainly free when no
-finger's disc meets the dilated object. Regions are enclosed by certain obstacles and count only
-certainly-free boxes, so a caged verdict holds for the continuous problem.
+within ρ_k = c/√2 + 2|f_k|·sin(Δθ/4) + (c/s)/√2 of the meta-cell centre its offset was rounded to
+(half the box diagonal, the chord of half a θ box, the offset rounding). The meta-objects then
+hold the exact signed distance of every meta-cell centre to the dilated object. A box is an
+obstacle only when, for some finger, the dilated object contains that disc (the whole box
+collides); a box is certainly free when no finger's disc meets the dilated object. Regions
+are enclosed by certain obstacles and count only certainly-free boxes, so a caged verdict holds
+for the continuous problem.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import edt
 import numpy as np
 
 from cagepipe.errors import GridError
 from cagepipe.formation import Formation
-from cagepipe.polygon import Polygon, rasterise
+from cagepipe.polygon import Polygon, rasterise, signed_distance
+
+_BUFFER_SHORTFALL = 0.0013  # polygonised dilation lies up to this × r_f inside the true one
 
 
 @dataclass(frozen=True)
@@ -167,7 +170,8 @@ def offline_map(
     meta = grid.cell_mm / supersample
     offsets = np.stack([c * fx - s * fy, s * fx + c * fy], axis=-1) / meta
     radius = np.hypot(fx, fy)
-    certify = grid.cell_mm / np.sqrt(2) + radius * grid.dtheta_rad / 2 + 2 * np.sqrt(2) * meta
+    chord = 2 * radius * np.sin(grid.dtheta_rad / 4)  # finger travel over half a θ box
+    certify = grid.cell_mm / np.sqrt(2) + chord + meta / np.sqrt(2)
     # snap away float noise, then round half away from zero: odd-symmetric, so the slices of a
     # symmetric formation repeat exactly whether or not the symmetry is used
     snapped = np.round(offsets, 9)
@@ -192,28 +196,74 @@ class MetaObjects:
     origin: tuple[int, int]
 
 
-def meta_objects(polygon: Polygon, omap: OfflineMap, *, certified: bool = False) -> MetaObjects:
-    """Decompose the object, dilated by the finger radius, into meta-objects on omap's lattice."""
+@dataclass(frozen=True, eq=False)
+class DistanceField:
+    """Exact signed distance of meta-cell centres to the object dilated by the finger radius.
+
+    Attributes
+    ----------
+    sd_mm : (H, W) float64 ndarray
+        Negative inside, positive outside (mm).
+    origin : (2,) int
+        Meta-lattice index of cell (0, 0), as in MetaObjects.
+    """
+
+    sd_mm: np.ndarray
+    origin: tuple[int, int]
+
+
+def _lattice_window(polygon: Polygon, omap: OfflineMap, pad_mm: float) -> tuple[np.ndarray, tuple]:
+    """Meta-lattice index of the first cell and the shape of a window around the object."""
     grid, meta = omap.grid, omap.meta_mm
-    r_f = omap.formation.finger_radius_mm
     x0, y0, x1, y1 = polygon.bounds_mm
-    pad = r_f + 2 * meta + (float(omap.certify_radius_mm.max()) if certified else 0.0)
-    lo = np.floor((np.array([x0, y0]) - pad + grid.extent_mm) / meta).astype(int)
-    hi = np.ceil((np.array([x1, y1]) + pad + grid.extent_mm) / meta).astype(int) + 1
+    lo = np.floor((np.array([x0, y0]) - pad_mm + grid.extent_mm) / meta).astype(int)
+    hi = np.ceil((np.array([x1, y1]) + pad_mm + grid.extent_mm) / meta).astype(int) + 1
+    return lo, tuple(int(v) for v in hi - lo)
+
+
+def distance_field(polygon: Polygon, omap: OfflineMap, *, pad_mm: float) -> DistanceField:
+    """The exact signed distance field on omap's meta-lattice, `pad_mm` beyond the dilated
+    object (the certified rule needs pad_mm >= max ρ_k). Depends on the finger radius, not on
+    the offsets, so one field serves every formation of a hand."""
+    r_f, meta = omap.formation.finger_radius_mm, omap.meta_mm
+    lo, shape = _lattice_window(polygon, omap, r_f + pad_mm + 2 * meta)
+    u, v = np.meshgrid(np.arange(shape[0]), np.arange(shape[1]), indexing="ij")
+    centres = np.stack([(lo[0] + u + 0.5) * meta, (lo[1] + v + 0.5) * meta], -1)
+    sd = signed_distance(polygon, centres - omap.grid.extent_mm, dilate_mm=r_f)
+    return DistanceField(sd, (int(lo[0]), int(lo[1])))
+
+
+def meta_objects(
+    polygon: Polygon,
+    omap: OfflineMap,
+    *,
+    certified: bool = False,
+    field: DistanceField | None = None,
+) -> MetaObjects:
+    """Decompose the object, dilated by the finger radius, into meta-objects on omap's lattice.
+
+    The certified rule thresholds the exact signed distance field; `field` may carry one made
+    for the same polygon, lattice and finger radius with enough padding (see distance_field).
+    """
+    grid, meta = omap.grid, omap.meta_mm
+    if certified:
+        rhos = np.unique(omap.certify_radius_mm)
+        if field is None:
+            field = distance_field(polygon, omap, pad_mm=float(rhos.max()))
+        rasters = {}
+        for rho in rhos:
+            rasters[float(rho)] = field.sd_mm <= -rho
+            rasters[-float(rho)] = (
+                field.sd_mm <= rho + _BUFFER_SHORTFALL * omap.formation.finger_radius_mm
+            )
+        return MetaObjects(rasters, field.origin)
+    r_f = omap.formation.finger_radius_mm
+    lo, shape = _lattice_window(polygon, omap, r_f + 2 * meta)
     origin_mm = (lo * meta - grid.extent_mm).astype(float)
-    shape = tuple(int(v) for v in hi - lo)
     inside = rasterise(
         polygon, origin_mm=tuple(origin_mm), pixel_mm=meta, shape=shape, dilate_mm=r_f
     )
-    if not certified:
-        return MetaObjects({0.0: inside}, (int(lo[0]), int(lo[1])))
-    depth_mm = edt.edt(inside, black_border=True) * meta
-    gap_mm = edt.edt(~inside) * meta
-    rasters = {}
-    for rho in np.unique(omap.certify_radius_mm):
-        rasters[float(rho)] = depth_mm >= rho
-        rasters[-float(rho)] = gap_mm <= rho
-    return MetaObjects(rasters, (int(lo[0]), int(lo[1])))
+    return MetaObjects({0.0: inside}, (int(lo[0]), int(lo[1])))
 
 
 @dataclass(frozen=True, eq=False)

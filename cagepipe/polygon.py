@@ -129,6 +129,18 @@ def distance(polygon: Polygon, xy_mm: np.ndarray) -> np.ndarray:
     return shapely.distance(polygon.geometry, points)
 
 
+def signed_distance(polygon: Polygon, xy_mm: np.ndarray, *, dilate_mm: float = 0.0) -> np.ndarray:
+    """Signed distance (mm) from points (…, 2) to the boundary of the polygon dilated by
+    `dilate_mm`: negative inside, positive outside. The dilation's arcs are polygonised with 16
+    segments a quarter circle, which lies inside the true dilation by at most
+    dilate_mm·(1 - cos(π/64)) (< 0.0013·dilate_mm)."""
+    xy = np.asarray(xy_mm, dtype=np.float64)
+    geom = polygon.geometry if dilate_mm <= 0 else polygon.geometry.buffer(dilate_mm, quad_segs=16)
+    x, y = xy[..., 0], xy[..., 1]
+    d = shapely.distance(geom.boundary, shapely.points(x, y))
+    return np.where(shapely.intersects_xy(geom, x, y), -d, d)
+
+
 def rasterise(
     polygon: Polygon,
     *,

@@ -145,3 +145,13 @@ def test_certified_mode_is_conservative():
 def test_grid_too_small_is_an_error():
     with pytest.raises(GridError, match="grid too small"):
         cage_test(disk(35), offline_map(rectangle(80, 40), Grid(extent_mm=60)))
+
+
+def test_region_at_matches_the_label_map():
+    result = cage_test(star(4), offline_map(rectangle(48, 30), GRID))
+    labels = result.labels()
+    rng = np.random.default_rng(0)
+    boxes = [tuple(b) for b in np.argwhere(labels > 0)[::53]]
+    boxes += [tuple(int(v) for v in rng.integers(0, 144, 3)) for _ in range(300)]
+    for box in boxes:
+        assert result.region_at(box) == labels[box]

@@ -7,3 +7,78 @@ grid:
   n_b_boxes: 25
   supersample: 3
 rerun: true
+shapes:
+  diameter_mm: 80.0
+  random_shapes: 1000
+  random_seeds: {a: 1, b: 2, c: 3}
+  mpeg7_dir: ../shared/data/mpeg7
+  mpeg7_shapes: 1100
+  mpeg7_all: false
+  mpeg7_seed: 0
+  mpeg7_tolerance_mm: 0.5
+  mpeg7_url: http://www.dabi.temple.edu/~shape/MPEG7/MPEG7dataset.zip
+  mpeg7_sha256: null
+study:
+  finger_radius_mm: 0.0
+  widths_mm: [16, 32, 48, 64, 80]
+  heights_mm: [10, 20, 30, 40]
+  square_sides_mm: [16, 32, 48, 64, 80]
+  shapes_per_shard: 125
+  failure_examples: 4
+  sweep:
+    min_mm: 10
+    max_mm: 80
+    step_mm: 5
+    shapes_per_set: 25
+    seed: 0
+    shapes_per_shard: 25
+replay:
+  driver: sim
+  tool_length_mm: 90.0
+  grasp_height_mm: 5.0
+  approach_height_mm: 40.0
+  lift_height_mm: 40.0
+  place: {x_mm: 250.0, y_mm: 0.0, theta_rad: 0.0}
+  goal: {x_mm: 200.0, y_mm: -200.0, theta_rad: 0.0}
+  velocity_scale: 0.5
+  acceleration_rad_s2: 1.5
+  control_rate_hz: 100.0
+  urdf: ../shared/data/katana/katana_450_6m90a.urdf
+plan:
+  fixed_distance_mm: 30.0
+  width_min_mm: 10.0
+  width_max_mm: 80.0
+  finger_radius_mm: 5.0
+  square: false
+  width_step_mm: 2.0
+  certified: false
+capture:
+  recordings_dir: recordings
+  extra_dir: null
+  topic: /swissranger/pointcloud2_raw
+  calibration: null
+  simplify_tolerance_mm: 1.5
+  max_diameter_mm: 100.0
+  plate_z_mm: 0.0
+robustness:
+  demo_objects: [box, octagon, triangle, concave_l, concave_u]
+  random_per_group: 2
+  random_seed: 8
+  mpeg7_shapes: 4
+  mpeg7_seed: 8
+  captures: 10
+  noise_levels: [0.0, 1.0, 2.0]
+  control_error_mm: 2.0
+  control_error_deg: 2.0
+  pose_jitter_mm: 10.0
+  frames: 2
+  width_step_mm: 2.0
+  hand: {fixed_distance_mm: 30.0, width_min_mm: 10.0, width_max_mm: 80.0, finger_radius_mm: 5.0}
+  friction: 0.4
+  approach_margin_mm: 5.0
+  antipodal_theta_step_deg: 5.0
+  antipodal_offset_step_mm: 2.0
+  grid_boxes_xy: 196
+  grid_extent_mm: 130.0
+  seed: 0
+  max_failure_logs: 60

@@ -2,6 +2,8 @@
 import os
 import shlex
 
+from snakemake.exceptions import WorkflowError
+
 RERUN_ENV = "" if config["rerun"] else "RERUN=off "
 
 
@@ -16,4 +18,389 @@ def grid_args():
 
 def all_targets():
     """Files the default target asks for: every stage on the embedded defaults."""
-    return []
+    return [
+        *shapes_targets(),
+        *study_targets(),
+        *sweep_targets(),
+        *capture_targets(),
+        *plan_targets(),
+        "results/study/claims.md",
+        *replay_targets(),
+        *robustness_targets(),
+    ]
+
+
+# --- shapes (issue 3) and the formation study (issue 4) ------------------------------------
+
+SHAPE_SETS = ["random_a", "random_b", "random_c", "mpeg7"]
+
+
+wildcard_constraints:
+    group="[abc]",
+    shape_set="random_[abc]|mpeg7",
+    shard=r"\d+",
+    capture=r"[A-Za-z0-9_.\-]+",
+    item=r"(demo-|random_[abc]-|mpeg7_)[A-Za-z0-9_]+",
+
+
+def repo_path(path):
+    """`path` as given when absolute, else relative to the Snakefile's folder."""
+    return path if os.path.isabs(path) else os.path.normpath(os.path.join(workflow.basedir, path))
+
+
+def mpeg7_images():
+    """The MPEG-7 GIF folder: shapes.mpeg7_dir when it exists, else rule mpeg7_download's."""
+    s = config["shapes"]
+    folder = repo_path(s["mpeg7_dir"])
+    if os.path.isdir(folder):
+        return folder
+    if not s["mpeg7_url"]:
+        raise WorkflowError(
+            f"MPEG-7 folder {folder} not found and shapes.mpeg7_url is null: put the 1400 "
+            "CE-Shape-1 GIFs in a folder and set shapes.mpeg7_dir to it"
+        )
+    return "resources/mpeg7"
+
+
+def mpeg7_fetch_args():
+    """Options of `cagepipe shapes fetch`: the archive URL and, when configured, its SHA-256."""
+    s = config["shapes"]
+    sha = f" --sha256 {s['mpeg7_sha256']}" if s["mpeg7_sha256"] else ""
+    return f"--url {shlex.quote(s['mpeg7_url'])}{sha}"
+
+
+def random_shape_args(wildcards):
+    """Options of `cagepipe shapes random` for group {group}."""
+    s = config["shapes"]
+    seed = s["random_seeds"][wildcards.group]
+    return f"--n {s['random_shapes']} --seed {seed} --diameter {s['diameter_mm']}"
+
+
+def mpeg7_shape_args():
+    """Options of `cagepipe shapes mpeg7`: sample (or --all), seed, tolerance, diameter."""
+    s = config["shapes"]
+    pick = "--all" if s["mpeg7_all"] else f"--n {s['mpeg7_shapes']}"
+    return (
+        f"{pick} --seed {s['mpeg7_seed']} --tolerance {s['mpeg7_tolerance_mm']} "
+        f"--diameter {s['diameter_mm']}"
+    )
+
+
+def shape_set_size(shape_set):
+    """Configured number of shapes of a set (MPEG-7 with --all: the 1400 files)."""
+    s = config["shapes"]
+    if shape_set == "mpeg7":
+        return 1400 if s["mpeg7_all"] else s["mpeg7_shapes"]
+    return s["random_shapes"]
+
+
+def _shards(n_shapes, per_shard):
+    return list(range(-(-n_shapes // per_shard)))
+
+
+def study_shards(shape_set=None):
+    """Shard files of one set's study (or of every set when none is named)."""
+    per = config["study"]["shapes_per_shard"]
+    sets = [shape_set] if shape_set else SHAPE_SETS
+    return [
+        f"results/study/{s}/{k}.parquet" for s in sets for k in _shards(shape_set_size(s), per)
+    ]
+
+
+def study_set_shards(wildcards):
+    """Shard files of set {shape_set}'s study."""
+    return study_shards(shape_set=wildcards.shape_set)
+
+
+def sweep_shards(wildcards):
+    """Shard files of the fine sweep, every set."""
+    sw = config["study"]["sweep"]
+    files = []
+    for s in SHAPE_SETS:
+        n = min(sw["shapes_per_set"], shape_set_size(s))
+        files += [f"results/study/sweep/{s}/{k}.parquet" for k in _shards(n, sw["shapes_per_shard"])]
+    return files
+
+
+def _numbers(values):
+    return ",".join(f"{v:g}" for v in values)
+
+
+def study_formation_args():
+    """Options of `cagepipe study formations` for the study's formations."""
+    st = config["study"]
+    squares = f" --squares {_numbers(st['square_sides_mm'])}" if st["square_sides_mm"] else ""
+    return (
+        f"--widths {_numbers(st['widths_mm'])} --heights {_numbers(st['heights_mm'])}{squares} "
+        f"--finger-radius {st['finger_radius_mm']} --diameter {config['shapes']['diameter_mm']}"
+    )
+
+
+def sweep_formation_args():
+    """Options of `cagepipe study formations` for the fine sweep."""
+    sw = config["study"]["sweep"]
+    return (
+        f"--sweep {sw['min_mm']:g},{sw['max_mm']:g},{sw['step_mm']:g} "
+        f"--finger-radius {config['study']['finger_radius_mm']} "
+        f"--diameter {config['shapes']['diameter_mm']}"
+    )
+
+
+def study_shard_args(wildcards):
+    """Options of `cagepipe study run` for study shard {shard}."""
+    return f"--shard {wildcards.shard} --shard-size {config['study']['shapes_per_shard']}"
+
+
+def sweep_shard_args(wildcards):
+    """Options of `cagepipe study run` for sweep shard {shard}: the seeded sample, the shard."""
+    sw = config["study"]["sweep"]
+    return (
+        f"--sample {sw['shapes_per_set']} --sample-seed {sw['seed']} "
+        f"--shard {wildcards.shard} --shard-size {sw['shapes_per_shard']}"
+    )
+
+
+def shapes_targets():
+    """Outputs of target `shapes`: the four sets (parquet + jsonl) and, with Rerun, galleries."""
+    files = [f"results/shapes/{s}.{ext}" for s in SHAPE_SETS for ext in ("parquet", "jsonl")]
+    if config["rerun"]:
+        files += [f"results/rerun/shapes/{s}.rrd" for s in SHAPE_SETS]
+    return files
+
+
+STUDY_TABLES = ["basic_rate", "row_rate", "formation_rate", "comparison", "failures"]
+STUDY_FIGURES = ["fig08_basic_rate", "fig08_failures", "fig09_10_rows", "fig11_formations",
+                 "comparison"]
+SWEEP_TABLES = ["sweep_rate", "sweep_fixed_h", "sweep_optimum"]
+SWEEP_FIGURES = ["sweep_heatmap", "sweep_fixed_h"]
+
+
+def study_targets():
+    """Outputs of target `study`: tables, figures and, with Rerun, a summary per set."""
+    files = [f"results/study/tables/{t}.csv" for t in STUDY_TABLES]
+    files += [f"results/study/figures/{f}.png" for f in STUDY_FIGURES]
+    if config["rerun"]:
+        files += [f"results/rerun/study/{s}.rrd" for s in SHAPE_SETS]
+    return files
+
+
+def sweep_targets():
+    """Outputs of target `sweep`: the sweep's tables and figures."""
+    files = [f"results/study/sweep/tables/{t}.csv" for t in SWEEP_TABLES]
+    return files + [f"results/study/sweep/figures/{f}.png" for f in SWEEP_FIGURES]
+
+
+# --- replay on the Katana (issue 7) -----------------------------------------------------------
+
+
+def replay_outputs():
+    """Named outputs of the replay_plan rule (the report and, with Rerun, the log).
+
+    The driver's own file (joint_states.parquet or trajectory.mcap) lands beside the report
+    only when the plan was replayed (not for rejected or unreachable plans).
+    """
+    out = {"report": "results/replay/{capture}/report.json"}
+    if config["rerun"]:
+        out["rrd"] = "results/rerun/replay/{capture}.rrd"
+    return out
+
+
+def replay_args():
+    """Options of `cagepipe replay` from the replay section of the config."""
+    r = config["replay"]
+    urdf = repo_path(r["urdf"]) if r["urdf"] else ""
+    place, goal = r["place"], r["goal"]
+    return (
+        f"--driver {r['driver']} --tool-length {r['tool_length_mm']} "
+        f"--grasp-height {r['grasp_height_mm']} --approach-height {r['approach_height_mm']} "
+        f"--lift-height {r['lift_height_mm']} "
+        f"--place {place['x_mm']},{place['y_mm']},{place['theta_rad']} "
+        f"--goal {goal['x_mm']},{goal['y_mm']},{goal['theta_rad']} "
+        f"--velocity-scale {r['velocity_scale']} --acceleration {r['acceleration_rad_s2']} "
+        f"--control-rate {r['control_rate_hz']}"
+        + (f" --urdf {shlex.quote(urdf)}" if urdf and os.path.isfile(urdf) else "")
+    )
+
+
+def replay_out_dir(wildcards, output):
+    """The folder of the replay report."""
+    return os.path.dirname(output.report)
+
+
+def replay_rerun_arg(wildcards, output):
+    """`--rerun` with the Rerun log path, when Rerun logging is on."""
+    return f"--rerun {output.rrd}" if "rrd" in output.keys() else ""
+
+
+def replay_targets():
+    """Outputs of target `replay`: a report (and Rerun log) per capture (capture_names)."""
+    files = [f"results/replay/{c}/report.json" for c in capture_names()]
+    if config["rerun"]:
+        files += [f"results/rerun/replay/{c}.rrd" for c in capture_names()]
+    return files
+
+
+# --- SR4000 captures and perception (issue 6) -----------------------------------------------
+
+
+def capture_folders():
+    """Folders whose *.mcap files are perceived: recordings/ and capture.extra_dir."""
+    c = config["capture"]
+    return [repo_path(d) for d in (c["recordings_dir"], c["extra_dir"]) if d]
+
+
+def capture_names():
+    """{capture name: MCAP path} of every capture in the capture folders."""
+    found = {}
+    for folder in capture_folders():
+        if os.path.isdir(folder):
+            for name in sorted(os.listdir(folder)):
+                if name.endswith(".mcap"):
+                    found.setdefault(name[: -len(".mcap")], os.path.join(folder, name))
+    return found
+
+
+def capture_file(wildcards):
+    """The MCAP file of capture {capture}."""
+    files = capture_names()
+    if wildcards.capture not in files:
+        raise WorkflowError(
+            f"no capture {wildcards.capture}.mcap in {', '.join(capture_folders())}"
+        )
+    return files[wildcards.capture]
+
+
+def perceive_args():
+    """Options of `cagepipe perceive`: topic, calibration, simplification, reach, plate z."""
+    c = config["capture"]
+    calib = f" --calibration {shlex.quote(repo_path(c['calibration']))}" if c["calibration"] else ""
+    return (
+        f"--topic {shlex.quote(c['topic'])} --simplify-tolerance {c['simplify_tolerance_mm']} "
+        f"--max-diameter {c['max_diameter_mm']} --plate-z {c['plate_z_mm']}{calib}"
+    )
+
+
+def capture_targets():
+    """Outputs of target `perceive`: a polygon (and, with Rerun, a log) per capture."""
+    names = capture_names()
+    files = [f"results/polygons/{n}.json" for n in names]
+    if config["rerun"]:
+        files += [f"results/rerun/capture/{n}.rrd" for n in names]
+    return files
+
+
+# --- grasp plans by caging (issue 5) --------------------------------------------------------
+
+
+def plan_args():
+    """Hand and grid options of `cagepipe cspace` and `cagepipe plan` from the plan section."""
+    p = config["plan"]
+    return (
+        f"--fixed-distance {p['fixed_distance_mm']} "
+        f"--width-range {p['width_min_mm']},{p['width_max_mm']} "
+        f"--finger-radius {p['finger_radius_mm']} --width-step {p['width_step_mm']} "
+        + ("--square " if p["square"] else "")
+        + ("--certified " if p["certified"] else "")
+        + grid_args()
+    )
+
+
+def plan_outputs():
+    """Named outputs of the plan rule (the plan file and, with Rerun, its log)."""
+    out = {"plan": "results/plans/{capture}.json"}
+    if config["rerun"]:
+        out["rrd"] = "results/rerun/plan/{capture}.rrd"
+    return out
+
+
+def plan_rerun_arg(wildcards, output):
+    """`--rerun` with the Rerun log path, when Rerun logging is on."""
+    return f"--rerun {output.rrd}" if "rrd" in output.keys() else ""
+
+
+def plan_targets():
+    """Outputs of target `plans`: C-space maps, a plan (and Rerun log) per capture."""
+    names = capture_names()
+    files = [f"results/cspace/{n}.npz" for n in names]
+    files += [f"results/plans/{n}.json" for n in names]
+    if config["rerun"]:
+        files += [f"results/rerun/plan/{n}.rrd" for n in names]
+    return files
+
+
+# --- robustness under SR4000 noise (issue 8) ------------------------------------------------
+
+
+def robustness_items():
+    """Object ids of the robustness experiment, from the config alone (see robustness.item_ids)."""
+    r = config["robustness"]
+    ids = [f"demo-{d}" for d in r["demo_objects"]]
+    ids += [f"random_{g}-{k:04d}" for g in "abc" for k in range(r["random_per_group"])]
+    return ids + [f"mpeg7_{k}" for k in range(r["mpeg7_shapes"])]
+
+
+def robustness_object_args():
+    """Options of `cagepipe robustness objects`."""
+    r = config["robustness"]
+    return (
+        f"--demo {','.join(r['demo_objects'])} --random-per-group {r['random_per_group']} "
+        f"--random-seed {r['random_seed']} --mpeg7 {r['mpeg7_shapes']} "
+        f"--mpeg7-seed {r['mpeg7_seed']} --diameter {config['shapes']['diameter_mm']}"
+    )
+
+
+def robustness_mpeg7_input():
+    """The MPEG-7 folder when the experiment takes MPEG-7 shapes (else nothing)."""
+    return {"mpeg7": mpeg7_images()} if config["robustness"]["mpeg7_shapes"] > 0 else {}
+
+
+def robustness_mpeg7_arg(wildcards, input):
+    """`--mpeg7-dir` with the MPEG-7 folder, when the experiment takes MPEG-7 shapes."""
+    return f"--mpeg7-dir {input.mpeg7}" if "mpeg7" in input.keys() else ""
+
+
+def robustness_run_args():
+    """Options of `cagepipe robustness run` from the robustness and grid sections."""
+    r, g, h = config["robustness"], config["grid"], config["robustness"]["hand"]
+    return (
+        f"--captures {r['captures']} --noise-levels {_numbers(r['noise_levels'])} "
+        f"--control-error {r['control_error_mm']},{r['control_error_deg']} "
+        f"--pose-jitter {r['pose_jitter_mm']} --frames {r['frames']} "
+        f"--width-step {r['width_step_mm']} "
+        f"--hand {h['fixed_distance_mm']},{h['width_min_mm']},{h['width_max_mm']},"
+        f"{h['finger_radius_mm']} --friction {r['friction']} "
+        f"--approach-margin {r['approach_margin_mm']} "
+        f"--antipodal-steps {r['antipodal_theta_step_deg']},{r['antipodal_offset_step_mm']} "
+        f"--seed {r['seed']} --max-failure-logs {r['max_failure_logs']} "
+        f"--grid {r['grid_boxes_xy']},{r['grid_boxes_xy']},{g['ntheta_boxes']} "
+        f"--extent {r['grid_extent_mm']} --nb {g['n_b_boxes']}"
+    )
+
+
+def robustness_trial_outputs():
+    """Named outputs of the robustness_trials rule (the trial table and, with Rerun, the log)."""
+    out = {"trials": "results/robustness/trials/{item}.parquet"}
+    if config["rerun"]:
+        out["rrd"] = "results/rerun/robustness/{item}.rrd"
+    return out
+
+
+def robustness_rerun_arg(wildcards, output):
+    """`--rerun` with the failure log's path, when Rerun logging is on."""
+    return f"--rerun {output.rrd}" if "rrd" in output.keys() else ""
+
+
+def robustness_out_dir(wildcards, output):
+    """The folder of the robustness summary."""
+    return os.path.dirname(output.rates)
+
+
+ROBUSTNESS_OUTPUTS = ["rates.csv", "per_object.csv", "claims.csv", "rates.png"]
+
+
+def robustness_targets():
+    """Outputs of target `robustness`: rates, claims rows, plot and, with Rerun, failure logs."""
+    files = [f"results/robustness/{f}" for f in ROBUSTNESS_OUTPUTS]
+    if config["rerun"]:
+        files += [f"results/rerun/robustness/{i}.rrd" for i in robustness_items()]
+    return files

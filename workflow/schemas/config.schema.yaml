@@ -41,3 +41,365 @@ properties:
     description: write Rerun .rrd logs under results/rerun/
     type: boolean
     default: true
+  shapes:
+    description: the study's shape sets (issue 3); all shapes fit a circle of diameter_mm
+    type: object
+    default: {}
+    properties:
+      diameter_mm:
+        description: diameter D of the background circle every shape is fitted to
+        type: number
+        exclusiveMinimum: 0
+        default: 80.0
+      random_shapes:
+        description: shapes per random generator group (a, b, c; paper 1000)
+        type: integer
+        minimum: 1
+        default: 1000
+      random_seeds:
+        description: seed of each random group; the same seed gives a byte-identical set
+        type: object
+        default: {a: 1, b: 2, c: 3}
+        properties:
+          a: {type: integer, default: 1, description: seed of group a (16 rays)}
+          b: {type: integer, default: 2, description: seed of group b (8 rays)}
+          c: {type: integer, default: 3, description: seed of group c (4 rays)}
+      mpeg7_dir:
+        description: >-
+          folder of the 1400 MPEG-7 CE-Shape-1 GIFs (relative paths from the Snakefile's
+          folder); when it does not exist, rule mpeg7_download fetches mpeg7_url instead
+        type: string
+        default: ../shared/data/mpeg7
+      mpeg7_shapes:
+        description: size of the seeded, class-stratified MPEG-7 sample (paper 1100)
+        type: integer
+        minimum: 1
+        default: 1100
+      mpeg7_all:
+        description: take all imported MPEG-7 shapes instead of the sample
+        type: boolean
+        default: false
+      mpeg7_seed:
+        description: seed of the MPEG-7 sample
+        type: integer
+        default: 0
+      mpeg7_tolerance_mm:
+        description: Douglas-Peucker tolerance after scaling (halved while the area changes > 1 %)
+        type: number
+        exclusiveMinimum: 0
+        default: 0.5
+      mpeg7_url:
+        description: official CE-Shape-1 zip, fetched only when mpeg7_dir does not exist (null - never)
+        type: [string, "null"]
+        default: http://www.dabi.temple.edu/~shape/MPEG7/MPEG7dataset.zip
+      mpeg7_sha256:
+        description: expected SHA-256 of the downloaded archive (null - not checked; the 70 x 20 GIFs always are)
+        type: [string, "null"]
+        default: null
+  study:
+    description: the formation study (issue 4), its formations, sharding and fine sweep
+    type: object
+    default: {}
+    properties:
+      finger_radius_mm:
+        description: finger radius r_f of every study formation (0 - point fingers, as the paper's study)
+        type: number
+        minimum: 0
+        default: 0.0
+      widths_mm:
+        description: columns w (x) of the basic design grid (Fig. 7)
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 1
+        default: [16, 32, 48, 64, 80]
+      heights_mm:
+        description: rows h (y, the fixed actuator) of the basic design grid, D/8 steps
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 1
+        default: [10, 20, 30, 40]
+      square_sides_mm:
+        description: sides w = h of the Fig. 1(d) square formations
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        default: [16, 32, 48, 64, 80]
+      shapes_per_shard:
+        description: shapes per study job (each job tests them with every formation)
+        type: integer
+        minimum: 1
+        default: 125
+      failure_examples:
+        description: shapes caged by no basic formation drawn (figure, Rerun) per set
+        type: integer
+        minimum: 0
+        default: 4
+      sweep:
+        description: the fine sweep of w and h (target sweep)
+        type: object
+        default: {}
+        properties:
+          min_mm: {type: number, exclusiveMinimum: 0, default: 10, description: smallest w and h}
+          max_mm: {type: number, exclusiveMinimum: 0, default: 80, description: largest w and h}
+          step_mm: {type: number, exclusiveMinimum: 0, default: 5, description: step of w and h}
+          shapes_per_set:
+            description: seeded sample of shapes per set tested in the sweep (225 formations each)
+            type: integer
+            minimum: 1
+            default: 25
+          seed: {type: integer, default: 0, description: seed of the sweep's shape sample}
+          shapes_per_shard:
+            description: shapes per sweep job
+            type: integer
+            minimum: 1
+            default: 25
+  plan:
+    description: grasp plans by caging with the one-actuator hand (target plans; issue 5)
+    type: object
+    default: {}
+    properties:
+      fixed_distance_mm:
+        description: fixed inter-finger distance h along y (3/8 of the 80 mm circle)
+        type: number
+        exclusiveMinimum: 0
+        default: 30.0
+      width_min_mm:
+        description: actuated inter-finger distance w along x, fully closed
+        type: number
+        exclusiveMinimum: 0
+        default: 10.0
+      width_max_mm:
+        description: actuated inter-finger distance w along x, fully open
+        type: number
+        exclusiveMinimum: 0
+        default: 80.0
+      finger_radius_mm:
+        description: pole finger radius r_f (an assumption; the paper does not give it)
+        type: number
+        minimum: 0
+        default: 5.0
+      square:
+        description: plan with the Fig. 1(d) square hand (w = h, one actuator) instead
+        type: boolean
+        default: false
+      width_step_mm:
+        description: step of the open widths planned over and closed through in the squeeze
+        type: number
+        exclusiveMinimum: 0
+        default: 2.0
+      certified:
+        description: plan on the certified C-obstacle rule (sound cages, far fewer of them)
+        type: boolean
+        default: false
+  capture:
+    description: SR4000 captures and perception (target perceive; issue 6)
+    type: object
+    default: {}
+    properties:
+      recordings_dir:
+        description: folder of the committed (simulated) captures, every *.mcap is perceived
+        type: string
+        default: recordings
+      extra_dir:
+        description: a further folder of captures (e.g. your own recordings), or null
+        type: [string, "null"]
+        default: null
+      topic:
+        description: point-cloud topic (sensor_msgs PointCloud2 or foxglove.PointCloud)
+        type: string
+        default: /swissranger/pointcloud2_raw
+      calibration:
+        description: camera extrinsics YAML used instead of /tf_static (parent_frame, child_frame, translation_m, rotation_xyzw), or null
+        type: [string, "null"]
+        default: null
+      simplify_tolerance_mm:
+        description: approxPolyDP tolerance of the perceived polygon
+        type: number
+        exclusiveMinimum: 0
+        default: 1.5
+      max_diameter_mm:
+        description: a target wider than this (smallest enclosing circle) is "no target"
+        type: number
+        exclusiveMinimum: 0
+        default: 100.0
+      plate_z_mm:
+        description: plate height in the arm base frame; the range calibration moves the fitted plate there
+        type: number
+        default: 0.0
+  replay:
+    description: replay of the capture plans on the Katana 450 6M90A (target replay)
+    type: object
+    default: {}
+    properties:
+      driver:
+        description: backend, sim (simulated joint control) or ros2 (MCAP of JointTrajectory)
+        enum: [sim, ros2]
+        default: sim
+      tool_length_mm:
+        description: mounted hand's length, wrist-roll flange to the finger tips, along the roll axis
+        type: number
+        minimum: 0
+        default: 90.0
+      grasp_height_mm:
+        description: finger tips above the plate at the pre-grasp and at the put-down
+        type: number
+        default: 5.0
+      approach_height_mm:
+        description: approach point above the pre-grasp (straight-line descend from it)
+        type: number
+        minimum: 0
+        default: 40.0
+      lift_height_mm:
+        description: lift above the plate before the carry (straight-line lift)
+        type: number
+        minimum: 0
+        default: 40.0
+      place:
+        description: where a shape-set object (centred at the origin) goes on the plate, arm base frame
+        type: object
+        default: {}
+        properties:
+          x_mm: {type: number, default: 250.0, description: x in the arm base frame}
+          y_mm: {type: number, default: 0.0, description: y in the arm base frame}
+          theta_rad: {type: number, default: 0.0, description: yaw of the object frame}
+      goal:
+        description: formation pose where the object is put down, arm base frame
+        type: object
+        default: {}
+        properties:
+          x_mm: {type: number, default: 200.0, description: x in the arm base frame}
+          y_mm: {type: number, default: -200.0, description: y in the arm base frame}
+          theta_rad: {type: number, default: 0.0, description: formation yaw at the put-down}
+      velocity_scale:
+        description: fraction of katana_driver's joint velocity limits the trajectory uses
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        default: 0.5
+      acceleration_rad_s2:
+        description: joint acceleration limit of the trajectory
+        type: number
+        exclusiveMinimum: 0
+        default: 1.5
+      control_rate_hz:
+        description: control rate of the sim driver (the KNI cycle is 10 ms)
+        type: number
+        exclusiveMinimum: 0
+        default: 100.0
+      urdf:
+        description: URDF drawn as the arm in Rerun when the file exists (else the own link model)
+        type: [string, "null"]
+        default: ../shared/data/katana/katana_450_6m90a.urdf
+  robustness:
+    description: >-
+      robustness of grasping by caging under SR4000 noise against an antipodal baseline
+      (issue 8); n_b and the θ boxes come from grid
+    type: object
+    default: {}
+    properties:
+      demo_objects:
+        description: demo objects (75 mm circle), any of box, octagon, triangle, concave_l, concave_u
+        type: array
+        items: {enum: [box, octagon, triangle, concave_l, concave_u]}
+        default: [box, octagon, triangle, concave_l, concave_u]
+      random_per_group:
+        description: random shapes (Alg. 1) of each group a, b, c, fitted to shapes.diameter_mm
+        type: integer
+        minimum: 0
+        default: 2
+      random_seed:
+        description: seed of the random shapes (indices 0.. of each group's stream)
+        type: integer
+        default: 8
+      mpeg7_shapes:
+        description: MPEG-7 shapes, one per class, from a seeded permutation of shapes.mpeg7_dir
+        type: integer
+        minimum: 0
+        default: 4
+      mpeg7_seed:
+        description: seed of the MPEG-7 pick
+        type: integer
+        default: 8
+      captures:
+        description: simulated captures N per object and noise level
+        type: integer
+        minimum: 1
+        default: 10
+      noise_levels:
+        description: SR4000 noise scales (1 - the datasheet figures)
+        type: array
+        items: {type: number, minimum: 0}
+        minItems: 1
+        default: [0.0, 1.0, 2.0]
+      control_error_mm:
+        description: bound of the uniform control error in x and in y of the executed configuration
+        type: number
+        minimum: 0
+        default: 2.0
+      control_error_deg:
+        description: bound of the uniform control error in θ (degrees)
+        type: number
+        minimum: 0
+        default: 2.0
+      pose_jitter_mm:
+        description: object centre drawn uniformly within this of (300, 0) mm; θ uniform
+        type: number
+        minimum: 0
+        default: 10.0
+      frames:
+        description: frames per simulated capture (fused by perception)
+        type: integer
+        minimum: 1
+        default: 2
+      width_step_mm:
+        description: step between the caging hands' open widths
+        type: number
+        exclusiveMinimum: 0
+        default: 2.0
+      hand:
+        description: the one-actuator hand (section V); the square hand and the jaws share its range and fingers
+        type: object
+        default: {}
+        properties:
+          fixed_distance_mm: {type: number, exclusiveMinimum: 0, default: 30.0, description: inter-finger distance h along y}
+          width_min_mm: {type: number, exclusiveMinimum: 0, default: 10.0, description: closed width w}
+          width_max_mm: {type: number, exclusiveMinimum: 0, default: 80.0, description: open width w}
+          finger_radius_mm: {type: number, minimum: 0, default: 5.0, description: pole radius r_f (an assumption)}
+      friction:
+        description: friction coefficient μ of the antipodal baseline
+        type: number
+        exclusiveMinimum: 0
+        default: 0.4
+      approach_margin_mm:
+        description: antipodal jaw clearance beyond each contact at approach
+        type: number
+        minimum: 0
+        default: 5.0
+      antipodal_theta_step_deg:
+        description: direction step of the antipodal planner's closing lines
+        type: number
+        exclusiveMinimum: 0
+        default: 5.0
+      antipodal_offset_step_mm:
+        description: offset step of the antipodal planner's closing lines
+        type: number
+        exclusiveMinimum: 0
+        default: 2.0
+      grid_boxes_xy:
+        description: C-space boxes along x and y (the cell stays about 1.33 mm, as 150 over ±100 mm)
+        type: integer
+        minimum: 4
+        default: 196
+      grid_extent_mm:
+        description: C-space half-width (large enough for an 80 mm shape off its centroid plus the open hand)
+        type: number
+        exclusiveMinimum: 0
+        default: 130.0
+      seed:
+        description: seed of poses, control errors, captures and random configurations
+        type: integer
+        default: 0
+      max_failure_logs:
+        description: failed trials per object logged to results/rerun/robustness/{item}.rrd
+        type: integer
+        minimum: 0
+        default: 60

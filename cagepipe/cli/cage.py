@@ -1,79 +1,21 @@
-"""`cagepipe <verb>`: the command line that Snakemake rules, users and checks call.
-
-Every verb reports bad input as one line `cagepipe <verb>: error: <input>: <problem>` on
-stderr and exits with status 2; no traceback.
-"""
+"""`cagepipe cage`: the caging test of one polygon or a JSONL batch."""
 
 from __future__ import annotations
 
 import argparse
 import json
-import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 
 from cagepipe.caging import cage_test
-from cagepipe.cspace import Grid, offline_map
+from cagepipe.cli.args import (
+    add_grid_arguments,
+    grid_from_args,
+    pair,
+)
+from cagepipe.cspace import offline_map
 from cagepipe.errors import CagepipeError, InputFileError
 from cagepipe.formation import rectangle
 from cagepipe.polygon import polygon_from_json, read_polygon
-
-EXIT_BAD_INPUT = 2
-
-Handler = Callable[[argparse.Namespace], int]
-
-
-def _pair(text: str) -> tuple[float, float]:
-    try:
-        a, b = (float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected two numbers 'A,B', got {text!r}") from None
-    return a, b
-
-
-def _triple(text: str) -> tuple[int, int, int]:
-    try:
-        a, b, c = (int(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected three integers 'NX,NY,NTH', got {text!r}"
-        ) from None
-    return a, b, c
-
-
-def add_grid_arguments(parser: argparse.ArgumentParser) -> None:
-    """C-space options shared by every verb that runs the caging test."""
-    parser.add_argument(
-        "--grid",
-        type=_triple,
-        default=(150, 150, 144),
-        metavar="NX,NY,NTH",
-        help="C-space boxes along x, y, θ (default 150,150,144)",
-    )
-    parser.add_argument(
-        "--extent",
-        type=float,
-        default=100.0,
-        metavar="L",
-        help="x and y range [-L, L] in mm (default 100)",
-    )
-    parser.add_argument(
-        "--nb",
-        type=int,
-        default=25,
-        metavar="N",
-        help="caged when the largest region has more than N boxes (default 25)",
-    )
-    parser.add_argument(
-        "--certified",
-        action="store_true",
-        help="mark a box only when all of it collides (sound 'caged' verdicts)",
-    )
-
-
-def grid_from_args(args: argparse.Namespace) -> Grid:
-    """The Grid named by --grid and --extent."""
-    nx, ny, nth = args.grid
-    return Grid(nx, ny, nth, args.extent)
 
 
 def _iter_polygon_lines(path: str) -> Iterator[tuple[object, dict | None, str | None]]:
@@ -130,7 +72,7 @@ def _add_cage(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--formation",
-        type=_pair,
+        type=pair,
         required=True,
         metavar="W,H",
         help="inter-finger distances w (x) and h (y) in mm",
@@ -144,26 +86,3 @@ def _add_cage(sub: argparse._SubParsersAction) -> None:
     )
     add_grid_arguments(p)
     p.set_defaults(handler=run_cage)
-
-
-def build_parser() -> argparse.ArgumentParser:
-    """The `cagepipe` parser with every verb."""
-    parser = argparse.ArgumentParser(prog="cagepipe", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="verb", required=True, metavar="VERB")
-    _add_cage(sub)
-    return parser
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the process exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return args.handler(args)
-    except CagepipeError as exc:
-        print(f"cagepipe {args.verb}: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-
-
-if __name__ == "__main__":
-    sys.exit(main())

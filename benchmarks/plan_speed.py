@@ -1,0 +1,79 @@
+"""Speed of one grasp plan by caging (caging tests over the widths, clearance, squeeze), one core.
+
+The section-V hand (h = 30 mm, w 10–80 mm every 2 mm: 36 widths, r_f = 5 mm) at the paper's
+resolution (150 × 150 × 144). Objects: random shapes of the three generator groups (80 mm
+circle) standing at (300, 0) mm in the table frame. The off-line mappings of the 36 widths are
+built once, before the timed plans, and reported separately. Prints median, p90 and max of the
+whole plan and of each phase (wall time), and of the plan's CPU time (what the wall time is on
+an idle core; the machine is shared), for all plans and for the plans that reach the squeeze.
+
+    .venv/bin/python benchmarks/plan_speed.py [--shapes-per-group 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+from cagepipe.cspace import Grid
+from cagepipe.cspace_maps import hand_offline_map
+from cagepipe.formation import Hand
+from cagepipe.plan import PLANNED, plan_grasp
+from cagepipe.shapes import random_set
+
+
+def _row(name: str, values: list[float]) -> str:
+    v = np.asarray(values)
+    return (
+        f"  {name:<10} median {np.median(v):7.1f} ms   p90 {np.percentile(v, 90):7.1f} ms   "
+        f"max {v.max():7.1f} ms"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--shapes-per-group", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=2026)
+    parser.add_argument("--width-step", type=float, default=2.0)
+    args = parser.parse_args()
+    os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core
+
+    grid, hand = Grid(), Hand()
+    t0 = time.perf_counter()
+    for w in hand.widths(args.width_step):
+        hand_offline_map(hand, float(w), grid)
+    offline_ms = (time.perf_counter() - t0) * 1e3
+    shapes = [
+        s.polygon.transformed(300.0, 0.0, 0.0)
+        for g in "abc"
+        for s in random_set(g, args.shapes_per_group, seed=args.seed).shapes
+    ]
+    plans, cpu_ms = [], []
+    for polygon in shapes:
+        c0 = time.process_time()
+        plans.append(plan_grasp(polygon, hand, grid=grid, width_step_mm=args.width_step))
+        cpu_ms.append((time.process_time() - c0) * 1e3)
+    squeezed = [p for p in plans if p.squeeze is not None]
+    print(
+        f"plan: {len(plans)} shapes, {len(hand.widths(args.width_step))} widths, grid "
+        f"{grid.nx}x{grid.ny}x{grid.ntheta}, one core"
+    )
+    print(f"  off-line mappings of all widths (once): {offline_ms:.1f} ms")
+    print(f"  verdicts: {sum(p.verdict == PLANNED for p in plans)} planned, "
+          f"{len(squeezed)} reached the squeeze")  # fmt: skip
+    print(f"  load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    print("all plans")
+    print(_row("total", [p.elapsed_ms["total"] for p in plans]))
+    print(_row("total cpu", cpu_ms))
+    print(_row("map", [p.elapsed_ms["map"] for p in plans]))
+    if squeezed:
+        print("plans with a squeeze")
+        for phase in ("total", "map", "clearance", "squeeze"):
+            print(_row(phase, [p.elapsed_ms[phase] for p in squeezed]))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,53 @@
+"""`cagepipe <verb>`: the command line that Snakemake rules, users and checks call.
+
+Every verb reports bad input as one line `cagepipe <verb>: error: <input>: <problem>` on
+stderr and exits with status 2; no traceback. Each verb lives in its own module, imported only
+when that verb runs, so a job pays for the libraries of its own stage alone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from cagepipe.errors import CagepipeError
+
+EXIT_BAD_INPUT = 2
+
+# verb -> (module under cagepipe.cli, function adding its subparser, one-line help)
+VERBS = {
+    "cage": ("cage", "_add_cage", "caging test of a polygon by a four-finger formation"),
+    "shapes": ("shapes", "_add_shapes", "shape sets: Alg. 1 random shapes, MPEG-7 silhouettes"),
+    "study": ("study", "_add_study", "the formation study: shards, tables, figures, claims"),
+    "capture": ("capture", "_add_capture", "SR4000 captures (MCAP)"),
+    "perceive": ("perceive", "_add_perceive", "target polygon of an SR4000 capture"),
+    "cspace": ("plan", "_add_cspace", "C-space maps of the one-actuator hand around an object"),
+    "plan": ("plan", "_add_plan", "grasp plan by caging with the one-actuator hand"),
+    "replay": ("replay", "_add_replay", "replay a grasp plan on the Katana (sim or ros2 MCAP)"),
+    "robustness": ("robustness", "_add_robustness", "grasp robustness under SR4000 noise"),
+}
+
+
+def build_parser(verbs: list[str] | None = None) -> argparse.ArgumentParser:
+    """The `cagepipe` parser with the given verbs fully defined (default: all of them)."""
+    parser = argparse.ArgumentParser(prog="cagepipe", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="verb", required=True, metavar="VERB")
+    for verb, (module, adder, text) in VERBS.items():
+        if verbs is None or verb in verbs:
+            getattr(importlib.import_module(f"cagepipe.cli.{module}"), adder)(sub)
+        else:
+            sub.add_parser(verb, help=text)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the process exit status."""
+    argv = sys.argv[1:] if argv is None else argv
+    named = [a for a in argv[:1] if a in VERBS]
+    args = build_parser(named or None).parse_args(argv)
+    try:
+        return args.handler(args)
+    except CagepipeError as exc:
+        print(f"cagepipe {args.verb}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT

@@ -1,0 +1,81 @@
+"""`cagepipe capture simulate`: SR4000 captures from the simulator."""
+
+from __future__ import annotations
+
+import argparse
+
+from cagepipe import (
+    mcap_io,
+    sr4000,
+)
+from cagepipe.cli.args import (
+    triple_float,
+)
+from cagepipe.polygon import read_polygon
+
+
+def run_capture(args: argparse.Namespace) -> int:
+    """`cagepipe capture simulate`: a simulated SR4000 capture of an extruded polygon."""
+    outline = read_polygon(args.polygon)
+    T = sr4000.default_camera_pose(
+        target_mm=(args.pose[0], args.pose[1], 0.0), height_mm=args.camera_height
+    )
+    capture = sr4000.simulate_capture(
+        outline,
+        args.pose,
+        height_mm=args.height,
+        seed=args.seed,
+        n_frames=args.frames,
+        noise_scale=args.noise_scale,
+        T_base_camera=T,
+        rate_hz=args.rate,
+        name=args.name or args.out.rsplit("/", 1)[-1].removesuffix(".mcap"),
+    )
+    mcap_io.write_capture(args.out, capture, encoding=args.encoding)
+    return 0
+
+
+def _add_capture(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("capture", help="SR4000 captures (MCAP)")
+    kinds = p.add_subparsers(dest="action", required=True, metavar="ACTION")
+    sim = kinds.add_parser("simulate", help="simulate an SR4000 capture of an extruded polygon")
+    sim.add_argument(
+        "--polygon", required=True, metavar="P.json", help="object outline in its own frame, mm"
+    )
+    sim.add_argument(
+        "--pose",
+        type=triple_float,
+        default=(300.0, 0.0, 0.0),
+        metavar="X,Y,TH",
+        help="placement on the table: mm, mm, rad (default 300,0,0)",
+    )
+    sim.add_argument(
+        "--height", type=float, default=30.0, metavar="MM", help="extrusion height (default 30)"
+    )
+    sim.add_argument(
+        "--camera-height",
+        type=float,
+        default=800.0,
+        metavar="MM",
+        help="camera height above the plate (default 800)",
+    )
+    sim.add_argument("--frames", type=int, default=3, help="number of frames (default 3)")
+    sim.add_argument(
+        "--rate", type=float, default=20.0, metavar="HZ", help="frame rate (default 20)"
+    )
+    sim.add_argument("--seed", type=int, default=0, help="seed (default 0)")
+    sim.add_argument(
+        "--noise-scale",
+        type=float,
+        default=1.0,
+        help="multiplies the SR4000 error sizes (default 1)",
+    )
+    sim.add_argument(
+        "--encoding",
+        choices=mcap_io.ENCODINGS,
+        default="ros2",
+        help="message encoding (default ros2)",
+    )
+    sim.add_argument("--name", default="", help="shape name stored with the ground truth")
+    sim.add_argument("--out", required=True, metavar="C.mcap")
+    p.set_defaults(handler=run_capture)

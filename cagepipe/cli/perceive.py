@@ -1,0 +1,99 @@
+"""`cagepipe perceive`: capture to calibrated polygon."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from cagepipe import (
+    mcap_io,
+    perception,
+    viz,
+)
+from cagepipe.errors import CaptureError
+from cagepipe.files import write_json
+
+
+def run_perceive(args: argparse.Namespace) -> int:
+    """`cagepipe perceive`: the target polygon of a capture, in the arm base frame."""
+    topics = mcap_io.Topics(pointcloud=args.topic) if args.topic else mcap_io.Topics()
+    capture = mcap_io.read_capture(args.capture, topics=topics, calibration=args.calibration)
+    options = perception.PerceptionOptions(
+        target=args.target,
+        simplify_tolerance_mm=args.simplify_tolerance,
+        max_diameter_mm=args.max_diameter,
+        plate_z_mm=args.plate_z,
+    )
+    result = perception.perceive(capture, options=options)
+    if args.rerun:
+        with viz.recording(args.rerun, capture.name, viz.capture_blueprint()) as rec:
+            viz.log_camera(rec, capture.camera, capture.T_base_camera)
+            for frame, seen in zip(capture.frames, result.frames, strict=True):
+                viz.log_capture_frame(rec, frame, seen)
+            viz.log_perceived(rec, result, capture.frames[-1].t_ns)
+    if result.verdict != "target":
+        raise CaptureError(f"{args.capture}: no target: {result.reason}")
+    write_json(args.out, result.to_json(capture=capture.name, base_frame=capture.base_frame))
+    print(
+        json.dumps(
+            {
+                "capture": capture.name,
+                "n_vertices": len(result.polygon.vertices_mm),
+                **{k: result.quality[k] for k in ("polygon_area_mm2", "plane_rms_mm")},
+            }
+        )
+    )
+    return 0
+
+
+def _add_perceive(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("perceive", help="target polygon of an SR4000 capture (arm base frame)")
+    p.add_argument(
+        "--capture",
+        required=True,
+        metavar="C.mcap",
+        help="MCAP file (ROS 2, ROS 1 or foxglove) or rosbag2 directory",
+    )
+    p.add_argument("--out", required=True, metavar="POLYGON.json")
+    p.add_argument(
+        "--topic",
+        default=None,
+        metavar="T",
+        help=f"point-cloud topic (default {mcap_io.Topics().pointcloud})",
+    )
+    p.add_argument(
+        "--calibration",
+        default=None,
+        metavar="FILE",
+        help="camera extrinsics (YAML) instead of the capture's /tf_static",
+    )
+    p.add_argument(
+        "--target",
+        type=int,
+        default=0,
+        metavar="K",
+        help="take the (K+1)-th largest cluster (default 0: the largest)",
+    )
+    p.add_argument(
+        "--simplify-tolerance",
+        type=float,
+        default=1.5,
+        metavar="MM",
+        help="polygon simplification tolerance (default 1.5)",
+    )
+    p.add_argument(
+        "--max-diameter",
+        type=float,
+        default=100.0,
+        metavar="MM",
+        help="widest target the hand can cage (default 100)",
+    )
+    p.add_argument(
+        "--plate-z",
+        type=float,
+        default=0.0,
+        metavar="MM",
+        help="plate height in the arm base frame (default 0)",
+    )
+    p.add_argument("--rerun", default=None, metavar="R.rrd", help="write a Rerun log here")
+    p.set_defaults(handler=run_perceive)

@@ -1,0 +1,140 @@
+"""`cagepipe replay`: a plan onto a Katana driver."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from cagepipe import (
+    viz,
+)
+from cagepipe.cli.args import (
+    triple_float,
+)
+from cagepipe.drivers import DRIVER_NAMES
+from cagepipe.katana import JOINT_NAMES, UrdfArm
+from cagepipe.replay import ReplaySettings, animation, read_plan, replay
+from cagepipe.trajectory import MotionLimits
+
+
+def run_replay(args: argparse.Namespace) -> int:
+    """`cagepipe replay`: one plan on the Katana through a driver; DIR/report.json."""
+    settings = ReplaySettings(
+        tool_length_mm=args.tool_length,
+        grasp_height_mm=args.grasp_height,
+        approach_height_mm=args.approach_height,
+        lift_height_mm=args.lift_height,
+        place=args.place,
+        goal=args.goal,
+        limits=MotionLimits(
+            velocity_scale=args.velocity_scale, acceleration_rad_s2=args.acceleration
+        ),
+    )
+    result = replay(args.plan, args.driver, args.out, settings, capture_polygon=args.polygon,
+                    control_rate_hz=args.control_rate)  # fmt: skip
+    if args.rerun:
+        with viz.recording(args.rerun, Path(args.plan).stem, viz.replay_blueprint()) as rec:
+            viz.log_replay_report(rec, result.report)
+            if result.trajectory is not None:
+                urdf = UrdfArm.load(args.urdf) if args.urdf and Path(args.urdf).is_file() else None
+                plan = read_plan(args.plan)
+                anim = animation(result, plan, urdf=urdf, urdf_path=args.urdf or "")
+                viz.log_replay_arm(rec, anim)
+                viz.log_replay_hand(rec, anim)
+                viz.log_replay_object(rec, anim)
+                viz.log_replay_joints(rec, anim, JOINT_NAMES)
+    report = result.report
+    keys = ("driver", "verdict", "reached", "pregrasp_error_mm", "pregrasp_error_deg")
+    summary = {k: report[k] for k in keys} | {"violations": len(report["limit_violations"])}
+    print(json.dumps(summary))
+    if not report["reached"]:
+        print(f"cagepipe replay: not reached: {report['reason']}", file=sys.stderr)
+    return 0
+
+
+def _add_replay(sub: argparse._SubParsersAction) -> None:
+    d = ReplaySettings()
+    p = sub.add_parser("replay", help="replay a grasp plan on the Katana (sim or ros2 MCAP)")
+    p.add_argument("--plan", required=True, metavar="PLAN.json")
+    p.add_argument("--driver", required=True, choices=DRIVER_NAMES)
+    p.add_argument("--polygon", default=None, metavar="POLYGON.json",
+                   help="the capture's polygon file: its object pose locates the plan")  # fmt: skip
+    p.add_argument(
+        "--out",
+        required=True,
+        metavar="DIR",
+        help="DIR/report.json (+ joint_states.parquet | trajectory.mcap)",
+    )
+    p.add_argument(
+        "--tool-length",
+        type=float,
+        default=d.tool_length_mm,
+        metavar="MM",
+        help=f"flange to finger tips (default {d.tool_length_mm})",
+    )
+    p.add_argument(
+        "--grasp-height",
+        type=float,
+        default=d.grasp_height_mm,
+        metavar="MM",
+        help=f"finger tips above the plate (default {d.grasp_height_mm})",
+    )
+    p.add_argument(
+        "--approach-height",
+        type=float,
+        default=d.approach_height_mm,
+        metavar="MM",
+        help=f"above the pre-grasp (default {d.approach_height_mm})",
+    )
+    p.add_argument(
+        "--lift-height",
+        type=float,
+        default=d.lift_height_mm,
+        metavar="MM",
+        help=f"carry height above the plate (default {d.lift_height_mm})",
+    )
+    p.add_argument(
+        "--place",
+        type=triple_float,
+        default=d.place,
+        metavar="X,Y,TH",
+        help="where a shape-set object (centred at the origin) goes on the plate, "
+        "arm base frame mm, mm, rad (default 250,0,0)",
+    )
+    p.add_argument(
+        "--goal",
+        type=triple_float,
+        default=d.goal,
+        metavar="X,Y,TH",
+        help="put-down formation pose, arm base frame (default 200,-200,0)",
+    )
+    p.add_argument(
+        "--velocity-scale",
+        type=float,
+        default=d.limits.velocity_scale,
+        help="fraction of the joint velocity limits used (default 0.5)",
+    )
+    p.add_argument(
+        "--acceleration",
+        type=float,
+        default=d.limits.acceleration_rad_s2,
+        metavar="RAD_S2",
+        help="joint acceleration limit (default 1.5)",
+    )
+    p.add_argument(
+        "--control-rate",
+        type=float,
+        default=100.0,
+        metavar="HZ",
+        help="sim driver control rate (default 100)",
+    )
+    p.add_argument(
+        "--urdf",
+        default=None,
+        metavar="ARM.urdf",
+        help="Rerun: draw the arm from this URDF if it exists",
+    )
+    p.add_argument("--rerun", default=None, metavar="R.rrd", help="write a Rerun log here")
+    p.set_defaults(handler=run_replay)

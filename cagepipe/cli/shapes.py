@@ -1,0 +1,91 @@
+"""`cagepipe shapes random|mpeg7|fetch|gallery`: the shape sets."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+
+from cagepipe import (
+    shapes,
+    viz,
+)
+
+
+def run_shapes(args: argparse.Namespace) -> int:
+    """`cagepipe shapes random|mpeg7|fetch|gallery`: make, fetch or draw a shape set."""
+    if args.source == "fetch":
+        folder = shapes.download_mpeg7(args.url, args.out, sha256=args.sha256)
+        print(f"{folder}: {shapes.MPEG7_FILES} MPEG-7 GIFs unpacked and checked")
+        return 0
+    if args.source == "gallery":
+        shape_set = shapes.read_shape_set(args.shapes)
+        with viz.recording(args.out, f"shapes-{shape_set.name}", viz.shapes_blueprint()) as rec:
+            viz.log_shape_gallery(rec, shape_set)
+        return 0
+    if args.source == "random":
+        shape_set = shapes.random_set(args.group, args.n, seed=args.seed, diameter_mm=args.diameter)
+    else:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            shape_set = shapes.mpeg7_set(
+                args.dir,
+                sample=None if args.all else args.n,
+                seed=args.seed,
+                diameter_mm=args.diameter,
+                tolerance_mm=args.tolerance,
+                border=args.border,
+            )
+        for w in caught:
+            print(f"cagepipe shapes mpeg7: warning: {w.message}", file=sys.stderr)
+    shapes.write_shape_set(shape_set, args.out)
+    summary = {k: v for k, v in shape_set.metadata.items() if k != "skipped"}
+    print(json.dumps({"set": shape_set.name, "n_shapes": len(shape_set.shapes), **summary}))
+    return 0
+
+
+def _add_shapes(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("shapes", help="shape sets: Alg. 1 random shapes, MPEG-7 silhouettes")
+    kinds = p.add_subparsers(dest="source", required=True, metavar="SOURCE")
+    rnd = kinds.add_parser("random", help="random shapes of generator group a, b or c (Alg. 1)")
+    rnd.add_argument("--group", required=True, choices=sorted(shapes.GROUPS))
+    rnd.add_argument("--n", type=int, default=1000, help="number of shapes (default 1000)")
+    rnd.add_argument("--seed", type=int, required=True, help="seed; same seed, same file")
+    mp7 = kinds.add_parser("mpeg7", help="MPEG-7 CE-Shape-1 silhouettes as polygons")
+    mp7.add_argument("--dir", required=True, metavar="D", help="folder of the 1400 GIFs")
+    mp7.add_argument("--all", action="store_true", help="take all imported shapes")
+    mp7.add_argument(
+        "--n", type=int, default=shapes.MPEG7_SAMPLE, help="class-stratified sample size (1100)"
+    )
+    mp7.add_argument("--seed", type=int, default=0, help="seed of the sample (default 0)")
+    mp7.add_argument(
+        "--tolerance",
+        type=float,
+        default=shapes.TOLERANCE_MM,
+        metavar="MM",
+        help="simplification tolerance after scaling (default 0.5 mm)",
+    )
+    mp7.add_argument(
+        "--border",
+        choices=shapes.BORDER_RULES,
+        default="pad",
+        help="silhouettes touching the image frame: import (pad, default) or skip",
+    )
+    for q in (rnd, mp7):
+        q.add_argument(
+            "--diameter",
+            type=float,
+            default=shapes.DIAMETER_MM,
+            metavar="D",
+            help="background circle diameter in mm (default 80)",
+        )
+        q.add_argument("--out", required=True, metavar="F.parquet", help="also writes F.jsonl")
+    fetch = kinds.add_parser("fetch", help="download, check and unpack the MPEG-7 archive")
+    fetch.add_argument("--url", required=True)
+    fetch.add_argument("--sha256", default=None, help="expected SHA-256 of the archive")
+    fetch.add_argument("--out", required=True, metavar="DIR")
+    gallery = kinds.add_parser("gallery", help="Rerun gallery of a shape set")
+    gallery.add_argument("--shapes", required=True, metavar="F.parquet")
+    gallery.add_argument("--out", required=True, metavar="R.rrd")
+    p.set_defaults(handler=run_shapes)

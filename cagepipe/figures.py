@@ -1,0 +1,181 @@
+"""PNG figures of the formation study (matplotlib, Agg): Fig. 8-11, the comparison, the sweep.
+
+Every function takes finished tables (see `cagepipe.study`) and writes one PNG atomically.
+Rates are drawn in percent with their Wilson 95 % intervals.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from cagepipe.files import atomic_path
+from cagepipe.shapes import Shape
+
+_DPI = 120
+
+
+def _figure(figsize: tuple[float, float], rows: int = 1, cols: int = 1, **kw):
+    """A pyplot-free figure (no global state) and its axes (a single Axes for 1 × 1)."""
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(rows, cols, **kw)
+
+
+def _save(fig: Figure, path: str | Path) -> None:
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=_DPI, bbox_inches="tight")
+
+
+def _errors(df: pd.DataFrame) -> np.ndarray:
+    errors = np.vstack([df["rate"] - df["ci_low"], df["ci_high"] - df["rate"]])
+    return 100 * np.clip(errors.astype(np.float64), 0, None)  # no negative rounding noise
+
+
+def basic_rate_figure(basic_rate: pd.DataFrame, path: str | Path) -> None:
+    """Fig. 8: rate of the basic design (caged by any formation) per set."""
+    fig, ax = _figure((6, 3.5))
+    x = np.arange(len(basic_rate))
+    ax.bar(x, 100 * basic_rate["rate"], yerr=_errors(basic_rate), capsize=4, color="tab:blue")
+    for xi, r in zip(x, basic_rate["rate"], strict=True):
+        ax.text(xi, 100 * r + 1, f"{100 * r:.1f}", ha="center", va="bottom", fontsize=8)
+    ax.axhline(90, color="grey", ls="--", lw=1, label="90 %")
+    ax.set_xticks(x, basic_rate["set"])
+    ax.set_ylim(0, 105)
+    ax.set_ylabel("caged by the basic design (%)")
+    ax.set_title("Fig. 8: basic design, Wilson 95 % intervals")
+    ax.legend(loc="lower right")
+    _save(fig, path)
+
+
+def failures_figure(
+    failures: dict[str, list[Shape]], path: str | Path, *, diameter_mm: float
+) -> None:
+    """Fig. 8 (failures): the shapes of each set caged by no basic formation, in their circle."""
+    sets = list(failures)
+    cols = max([len(v) for v in failures.values()] + [1])
+    fig, axes = _figure((1.6 * cols, 1.7 * len(sets)), len(sets), cols, squeeze=False)
+    t = np.linspace(0, 2 * np.pi, 97)
+    for row, name in zip(axes, sets, strict=True):
+        row[0].set_ylabel(name, fontsize=8)
+        for ax in row:
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.set_aspect("equal")
+            ax.set_xlim(-diameter_mm / 2 - 2, diameter_mm / 2 + 2)
+            ax.set_ylim(-diameter_mm / 2 - 2, diameter_mm / 2 + 2)
+        for ax in row[max(1, len(failures[name])) :]:
+            ax.set_axis_off()
+        if not failures[name]:
+            row[0].text(0.5, 0.5, "none", ha="center", va="center", transform=row[0].transAxes)
+        for ax, shape in zip(row, failures[name], strict=False):
+            v = np.vstack([shape.polygon.vertices_mm, shape.polygon.vertices_mm[:1]])
+            ax.plot(diameter_mm / 2 * np.cos(t), diameter_mm / 2 * np.sin(t), color="0.7", lw=0.8)
+            ax.fill(v[:, 0], v[:, 1], color="tab:orange", alpha=0.8)
+            ax.set_title(shape.id, fontsize=6)
+    fig.suptitle("Fig. 8: shapes caged by none of the basic formations", fontsize=9)
+    _save(fig, path)
+
+
+def rows_figure(row_rate: pd.DataFrame, path: str | Path) -> None:
+    """Fig. 9-10: rate of each row (fixed h, w free) per set; the best row of a set starred."""
+    sets = list(dict.fromkeys(row_rate["set"]))
+    heights = sorted(row_rate["h_mm"].unique())
+    width = 0.8 / len(heights)
+    fig, ax = _figure((7, 3.5))
+    for k, h in enumerate(heights):
+        d = row_rate[row_rate["h_mm"] == h].set_index("set").loc[sets]
+        x = np.arange(len(sets)) + (k - (len(heights) - 1) / 2) * width
+        ax.bar(x, 100 * d["rate"], width, yerr=_errors(d), capsize=2, label=f"h = {h:g} mm")
+        for xi, r, best in zip(x, d["rate"], d["best"], strict=True):
+            if best:
+                ax.text(xi, 100 * r + 2, "*", ha="center", fontsize=12)
+    ax.set_xticks(np.arange(len(sets)), sets)
+    ax.set_ylim(0, 110)
+    ax.set_ylabel("caged by the row (%)")
+    ax.set_title("Fig. 9-10: rate per row (fixed h, any w); * best row")
+    ax.legend(fontsize=7, ncols=len(heights), loc="upper center", bbox_to_anchor=(0.5, -0.1))
+    _save(fig, path)
+
+
+def formations_figure(formation_rate: pd.DataFrame, path: str | Path) -> None:
+    """Fig. 11: rate of each basic formation, a grid of circles (area ∝ rate) per set."""
+    basic = formation_rate[formation_rate["kind"] == "basic"]
+    sets = list(dict.fromkeys(basic["set"]))
+    fig, axes = _figure((3.2 * len(sets), 3), 1, len(sets), squeeze=False)
+    for ax, name in zip(axes[0], sets, strict=True):
+        d = basic[basic["set"] == name]
+        ax.scatter(d["w_mm"], d["h_mm"], s=600 * d["rate"], color="tab:green", alpha=0.6)
+        for r in d.itertuples():
+            ax.text(r.w_mm, r.h_mm, f"{100 * r.rate:.0f}", ha="center", va="center", fontsize=7)
+        ax.set_title(name, fontsize=9)
+        ax.set_xlabel("w (mm)")
+        ax.set_xlim(d["w_mm"].min() - 10, d["w_mm"].max() + 10)
+        ax.set_ylim(d["h_mm"].min() - 7, d["h_mm"].max() + 7)
+    axes[0, 0].set_ylabel("h (mm)")
+    fig.suptitle("Fig. 11: rate per formation (%)", fontsize=10)
+    _save(fig, path)
+
+
+def comparison_figure(comparison: pd.DataFrame, path: str | Path) -> None:
+    """Basic design vs simplified design (best row) vs Fig. 1(d) squares, per set."""
+    sets = list(dict.fromkeys(comparison["set"]))
+    designs = list(dict.fromkeys(comparison["design"]))
+    width = 0.8 / len(designs)
+    fig, ax = _figure((7, 3.5))
+    for k, design in enumerate(designs):
+        d = comparison[comparison["design"] == design].set_index("set").reindex(sets)
+        x = np.arange(len(sets)) + (k - (len(designs) - 1) / 2) * width
+        ax.bar(x, 100 * d["rate"], width, yerr=_errors(d), capsize=2, label=design)
+    ax.set_xticks(np.arange(len(sets)), sets)
+    ax.set_ylim(0, 110)
+    ax.set_ylabel("caged (%)")
+    ax.set_title("Designs compared")
+    ax.legend(fontsize=7, ncols=len(designs), loc="upper center", bbox_to_anchor=(0.5, -0.1))
+    _save(fig, path)
+
+
+def sweep_heatmap_figure(sweep_rate: pd.DataFrame, path: str | Path) -> None:
+    """Fine sweep: rate of each single formation over (w, h), one panel per set."""
+    sets = list(dict.fromkeys(sweep_rate["set"]))
+    fig, axes = _figure((3.3 * len(sets), 3.2), 1, len(sets), squeeze=False)
+    for ax, name in zip(axes[0], sets, strict=True):
+        d = sweep_rate[sweep_rate["set"] == name].pivot(index="h_mm", columns="w_mm", values="rate")
+        w, h = d.columns.to_numpy(), d.index.to_numpy()
+        image = ax.pcolormesh(
+            _edges(w), _edges(h), 100 * d.to_numpy(), vmin=0, vmax=100, cmap="viridis"
+        )
+        ax.set_title(name, fontsize=9)
+        ax.set_xlabel("w (mm)")
+        ax.set_aspect("equal")
+    axes[0, 0].set_ylabel("h (mm)")
+    fig.colorbar(image, ax=axes[0].tolist(), label="caged by the formation (%)", shrink=0.8)
+    fig.suptitle("Fine sweep: rate per formation", fontsize=10)
+    _save(fig, path)
+
+
+def _edges(centres: np.ndarray) -> np.ndarray:
+    step = np.diff(centres).mean() if len(centres) > 1 else 1.0
+    return np.r_[centres - step / 2, centres[-1] + step / 2]
+
+
+def fixed_h_figure(fixed: pd.DataFrame, optimum: pd.DataFrame, path: str | Path) -> None:
+    """One-actuator design (fixed h, any w) rate vs h/D per set; 3/8 and footnote 5's range."""
+    fig, ax = _figure((6.5, 3.8))
+    for name, d in fixed.groupby("set", sort=False):
+        d = d.sort_values("h_over_D")
+        line = ax.plot(d["h_over_D"], 100 * d["rate"], marker="o", ms=3, label=name)[0]
+        ax.fill_between(
+            d["h_over_D"], 100 * d["ci_low"], 100 * d["ci_high"], color=line.get_color(), alpha=0.1
+        )
+        best = optimum[optimum["set"] == name].iloc[0]
+        ax.plot(best["best_h_over_D"], 100 * best["best_rate"], "*", color=line.get_color(), ms=10)
+    ax.axvspan(0.25, 0.5, color="grey", alpha=0.1, label="D:h from 4:1 to 2:1")
+    ax.axvline(3 / 8, color="k", ls=":", lw=1, label="h/D = 3/8")
+    ax.set_xlabel("h / D")
+    ax.set_ylabel("caged with w free (%)")
+    ax.set_title("One-actuator design: rate vs fixed h; * optimum")
+    ax.legend(fontsize=7)
+    _save(fig, path)

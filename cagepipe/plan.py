@@ -1,0 +1,336 @@
+"""Grasp plans by caging: the largest caging region over the hand's widths, the optimal
+caging configuration in it, and a verified squeeze (paper, section V, steps 3–4).
+
+1. Caging test of the object at every open width of the hand (`cspace_maps.map_hand`).
+2. The region with the most boxes over all widths; when it has <= n_b boxes the object is
+   rejected as not safely cageable.
+3. Its box farthest from the region's surface (`clearance.optimal_configuration`) is the
+   pre-grasp configuration; its clearance is reported in mm. It must be collision-free for the
+   exact polygon and walled in under the certified rule (`HandMaps.certainly_enclosed`), so
+   that the cage is one of the continuous problem; otherwise the next-largest width's region
+   is tried.
+4. The hand closes from that width (`squeeze.squeeze`); a cage that breaks, or a region that
+   outlives the closed hand, rejects the plan.
+
+Plan files (`results/plans/{item}.json`) follow workflow/schemas/plan.schema.yaml, checked on
+write and on read. Configurations in the file are in the table frame.
+"""
+
+from __future__ import annotations
+
+import functools
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import jsonschema
+import numpy as np
+import yaml
+
+from cagepipe.clearance import CagingConfiguration, optimal_configuration
+from cagepipe.cspace import Grid
+from cagepipe.cspace_maps import HandMaps, hand_description, map_hand
+from cagepipe.errors import PlanError
+from cagepipe.files import read_json, write_json
+from cagepipe.formation import Hand
+from cagepipe.polygon import Polygon, polygon_from_json
+from cagepipe.squeeze import BROKEN, HELD, Squeeze, squeeze
+
+PLAN_VERSION = 1
+PLANNED = "planned"
+REJECTED = "rejected"
+SCHEMA_PATH = Path(__file__).resolve().parents[1] / "workflow" / "schemas" / "plan.schema.yaml"
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """A grasp plan and how it was reached.
+
+    Attributes
+    ----------
+    verdict : str
+        PLANNED or REJECTED.
+    reason : str
+        One sentence with the numbers behind the verdict.
+    maps : HandMaps
+        The caging tests over the widths (object, hand, grid).
+    chosen : int or None
+        Width index of the largest caging region (None when there is none).
+    configuration : CagingConfiguration or None
+        Pre-grasp configuration in the grid frame.
+    squeeze : Squeeze or None
+    elapsed_ms : dict[str, float]
+    """
+
+    verdict: str
+    reason: str
+    maps: HandMaps
+    chosen: int | None
+    configuration: CagingConfiguration | None
+    squeeze: Squeeze | None
+    elapsed_ms: dict[str, float]
+
+    @property
+    def pregrasp_width_mm(self) -> float | None:
+        """Open width of the pre-grasp (mm)."""
+        return None if self.chosen is None else float(self.maps.widths_mm[self.chosen])
+
+    def pregrasp_mm_rad(self) -> tuple[float, float, float] | None:
+        """Pre-grasp (x_mm, y_mm, θ_rad) in the table frame."""
+        if self.configuration is None:
+            return None
+        cx, cy = self.maps.centre_mm
+        q = self.configuration
+        return (q.x_mm + float(cx), q.y_mm + float(cy), q.theta_rad)
+
+    def fingers_mm(self, width_mm: float | None = None) -> np.ndarray:
+        """(K, 2) finger centres, table frame, at the pre-grasp pose with open width w (mm).
+
+        Default w: the pre-grasp width.
+        """
+        width = self.pregrasp_width_mm if width_mm is None else width_mm
+        return self.maps.hand.formation(width).fingers_at(np.array(self.pregrasp_mm_rad()))
+
+    def pregrasp_slice(self) -> tuple[np.ndarray, int, tuple[int, int]]:
+        """(labels (n_x, n_y) int32 at the pre-grasp width and θ, chosen region id, box (i, j))."""
+        t, i, j = self.configuration.box
+        return self.maps.width_map(self.chosen).labels()[t], 1, (i, j)
+
+    def to_json(self) -> dict:
+        """The plan file's content (see workflow/schemas/plan.schema.yaml)."""
+        maps, q, sq = self.maps, self.configuration, self.squeeze
+        grid = {**maps.grid.describe(), "centre_mm": [float(v) for v in maps.centre_mm]}
+        pregrasp = None
+        if q is not None:
+            x, y, theta = self.pregrasp_mm_rad()
+            pregrasp = {
+                "x_mm": x,
+                "y_mm": y,
+                "theta_rad": theta,
+                "width_mm": self.pregrasp_width_mm,
+            }
+        squeeze_curve = None
+        if sq is not None:
+            box = maps.grid.cell_mm**2 * maps.grid.dtheta_rad
+            squeeze_curve = {
+                "outcome": sq.outcome,
+                "end_width_mm": sq.end_width_mm,
+                "widths_mm": sq.widths_mm.tolist(),
+                "region_boxes": sq.region_boxes.tolist(),
+                "region_volume_mm2_rad": sq.volume_mm2_rad(box).tolist(),
+            }
+        held = sq is not None and sq.outcome == HELD
+        broken = sq is not None and sq.outcome == BROKEN
+        return {
+            "version": PLAN_VERSION,
+            "verdict": self.verdict,
+            "reason": self.reason,
+            "polygon": maps.polygon.to_json(),
+            "hand": hand_description(maps.hand),
+            "grid": grid,
+            "n_b": maps.n_b,
+            "certified": maps.certified,
+            "pregrasp": pregrasp,
+            "clearance_mm": None if q is None else q.clearance_mm,
+            "clearance_grid_mm": None if q is None else q.grid_clearance_mm,
+            "clearance_exact_mm": None if q is None else q.exact_clearance_mm,
+            "grasp_width_mm": sq.end_width_mm if held else None,
+            "broke_at_width_mm": sq.end_width_mm if broken else None,
+            "components": {
+                "widths_mm": maps.widths_mm.tolist(),
+                "largest_boxes": maps.largest().tolist(),
+                "pregrasp_regions": (
+                    [] if self.chosen is None else maps.regions[self.chosen].tolist()
+                ),
+            },
+            "squeeze": squeeze_curve,
+            "elapsed_ms": {k: round(v, 3) for k, v in self.elapsed_ms.items()},
+        }
+
+
+def check_maps(
+    maps: HandMaps,
+    polygon: Polygon,
+    hand: Hand,
+    grid: Grid,
+    *,
+    n_b: int,
+    certified: bool,
+    width_step_mm: float,
+) -> None:
+    """Raise PlanError when `maps` were not made for this polygon, hand, grid and options."""
+    wanted = {
+        "polygon": polygon.vertices_mm.shape == maps.polygon.vertices_mm.shape
+        and np.allclose(polygon.vertices_mm, maps.polygon.vertices_mm, atol=1e-9),
+        "hand": hand == maps.hand,
+        "grid": grid == maps.grid,
+        "n_b": n_b == maps.n_b,
+        "certified": certified == maps.certified,
+        "widths": np.array_equal(hand.widths(width_step_mm), maps.widths_mm),
+    }
+    bad = [name for name, ok in wanted.items() if not ok]
+    if bad:
+        raise PlanError(
+            f"{maps.source}: made for another {', '.join(bad)} than this plan asks for "
+            f"(rebuild them with `cagepipe cspace` and the same options)"
+        )
+
+
+def plan_grasp(
+    polygon: Polygon,
+    hand: Hand,
+    *,
+    grid: Grid,
+    width_step_mm: float = 2.0,
+    n_b: int = 25,
+    certified: bool = False,
+    maps: HandMaps | None = None,
+) -> Plan:
+    """Plan a grasp by caging of `polygon` (table frame) with `hand`.
+
+    `maps` may carry the caging tests from `cspace_maps.map_hand` or `read_cspace` (checked
+    against the other arguments); otherwise they are computed here.
+    """
+    t0 = time.perf_counter()
+    if maps is None:
+        maps = map_hand(
+            polygon, hand, grid=grid, width_step_mm=width_step_mm, n_b=n_b, certified=certified
+        )
+    else:
+        check_maps(
+            maps, polygon, hand, grid, n_b=n_b, certified=certified, width_step_mm=width_step_mm
+        )
+    t1 = time.perf_counter()
+    largest = maps.largest()
+    k = int(np.argmax(largest))
+    w = float(maps.widths_mm[k])
+    span = f"{maps.widths_mm.min():g}–{maps.widths_mm.max():g} mm"
+    if largest[k] <= n_b:
+        reason = (
+            f"not safely cageable: the largest caging region over widths {span} has "
+            f"{largest[k]} boxes (at w = {w:g} mm), not more than n_b = {n_b}"
+        )
+        elapsed = {"map": (t1 - t0) * 1e3, "total": (t1 - t0) * 1e3}
+        return Plan(REJECTED, reason, maps, None, None, None, elapsed)
+    k, q, passed_over = _certified_choice(maps, grid, n_b=n_b)
+    t2 = time.perf_counter()
+    if q is None:
+        reason = (
+            f"no sound cage: none of the {len(passed_over)} widths with a region of more than "
+            f"n_b = {n_b} boxes keeps its optimal configuration walled in under the certified "
+            f"rule (their regions close only through passages narrower than a grid box)"
+        )
+        elapsed = {"map": (t1 - t0) * 1e3, "clearance": (t2 - t1) * 1e3, "total": (t2 - t0) * 1e3}
+        return Plan(REJECTED, reason, maps, None, None, None, elapsed)
+    w = float(maps.widths_mm[k])
+    component = maps.width_map(k).component(1)
+    sq = squeeze(maps, k, component)
+    t3 = time.perf_counter()
+    elapsed = {
+        "map": (t1 - t0) * 1e3,
+        "clearance": (t2 - t1) * 1e3,
+        "squeeze": (t3 - t2) * 1e3,
+        "total": (t3 - t0) * 1e3,
+    }
+    caged = f"caged at w = {w:g} mm by a region of {largest[k]} boxes"
+    if passed_over:
+        caged += (
+            f" (wider-region widths {', '.join(f'{v:g}' for v in passed_over)} mm failed the "
+            f"certified check)"
+        )
+    if sq.outcome == BROKEN:
+        verdict, reason = (
+            REJECTED,
+            (
+                f"{caged}, but the cage breaks during the squeeze at w = {sq.end_width_mm:g} mm "
+                f"(still caged at w = {sq.widths_mm[-1]:g} mm)"
+            ),
+        )
+    elif sq.outcome == HELD:
+        verdict, reason = (
+            PLANNED,
+            (
+                f"{caged} (clearance {q.clearance_mm:.2f} mm); the region vanishes and the object "
+                f"is held at w = {sq.end_width_mm:g} mm"
+            ),
+        )
+    else:
+        verdict, reason = (
+            REJECTED,
+            (
+                f"{caged}, but never held: the region still has {sq.region_boxes[-1]} boxes at "
+                f"the closed width {sq.end_width_mm:g} mm"
+            ),
+        )
+    return Plan(verdict, reason, maps, k, q, sq, elapsed)
+
+
+def _certified_choice(
+    maps: HandMaps, grid: Grid, *, n_b: int
+) -> tuple[int | None, CagingConfiguration | None, list[float]]:
+    """The width whose largest region is biggest among those whose optimal configuration is
+    collision-free for the exact polygon and walled in under the certified rule.
+
+    Returns (width index, configuration, widths passed over on the way, mm); the index and
+    configuration are None when no width passes.
+    """
+    largest = maps.largest()
+    passed_over: list[float] = []
+    for k in np.argsort(-largest, kind="stable"):
+        if largest[k] <= n_b:
+            break
+        component = maps.width_map(int(k)).component(1)
+        q = optimal_configuration(component, grid, maps.formation(int(k)), maps.local_polygon)
+        if q.exact_clearance_mm > 0 and maps.certainly_enclosed(int(k), q.box):
+            return int(k), q, passed_over
+        passed_over.append(float(maps.widths_mm[k]))
+    return None, None, passed_over
+
+
+def read_object(path: str | Path) -> Polygon:
+    """The object polygon of a plan input, table frame (mm).
+
+    Either `{"vertices": [[x, y], ...]}` in the table frame, or a perceived polygon file
+    (`cagepipe perceive`, schema polygon.schema.yaml), whose `vertices_base_mm` are used.
+    """
+    obj = read_json(path)
+    if isinstance(obj, dict) and "verdict" in obj and "capture" in obj:
+        if obj["verdict"] != "target" or "vertices_base_mm" not in obj:
+            reason = obj.get("reason", "no polygon")
+            raise PlanError(f"{path}: the capture has no target ({reason})")
+        return polygon_from_json({"vertices": obj["vertices_base_mm"]}, source=str(path))
+    return polygon_from_json(obj, source=str(path))
+
+
+@functools.lru_cache(maxsize=1)
+def _validator() -> jsonschema.protocols.Validator:
+    schema = yaml.safe_load(SCHEMA_PATH.read_text())
+    cls = jsonschema.validators.validator_for(schema)
+    cls.check_schema(schema)
+    return cls(schema)
+
+
+def check_plan(obj: object, *, source: str) -> dict:
+    """Validate a decoded plan against the schema; PlanError names `source` and the problem."""
+    if isinstance(obj, dict) and obj.get("version") != PLAN_VERSION:
+        raise PlanError(
+            f"{source}: plan version {obj.get('version')!r} is not supported "
+            f"(expected {PLAN_VERSION})"
+        )
+    error = jsonschema.exceptions.best_match(_validator().iter_errors(obj))
+    if error is not None:
+        where = "/".join(str(p) for p in error.absolute_path) or "(top level)"
+        raise PlanError(f"{source}: not a valid plan at {where}: {error.message}")
+    return obj
+
+
+def write_plan(path: str | Path, plan: Plan) -> dict:
+    """Validate and write the plan file atomically; returns its content."""
+    content = check_plan(plan.to_json(), source=f"plan for {path}")
+    write_json(path, content)
+    return content
+
+
+def read_plan(path: str | Path) -> dict:
+    """Read and validate a plan file."""
+    return check_plan(read_json(path), source=str(path))

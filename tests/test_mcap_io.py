@@ -1,0 +1,213 @@
+"""MCAP captures: round trips in three encodings, third-party readers and writers, bad files."""
+
+import warnings
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rosbags.rosbag2 import Reader as BagReader
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+
+from cagepipe.errors import CaptureError, InputFileError
+from cagepipe.mcap_io import Topics, calibration_yaml, read_capture, write_capture
+from cagepipe.sr4000 import simulate_capture
+
+BOX = np.array([[-30.0, -20.0], [30.0, -20.0], [30.0, 20.0], [-30.0, 20.0]])
+
+
+@pytest.fixture(scope="module")
+def capture():
+    return simulate_capture(BOX, (300.0, 5.0, 0.2), n_frames=2, seed=3, name="box")
+
+
+@pytest.mark.parametrize("encoding", ["ros2", "ros1", "foxglove"])
+def test_round_trip_keeps_points_transform_camera_and_truth(tmp_path, capture, encoding):
+    path = tmp_path / f"c_{encoding}.mcap"
+    write_capture(path, capture, encoding=encoding)
+    back = read_capture(path)
+    assert len(back.frames) == 2 and back.frames[1].t_ns == capture.frames[1].t_ns
+    np.testing.assert_array_equal(back.frames[0].xyz_mm, capture.frames[0].xyz_mm)
+    np.testing.assert_array_equal(back.frames[0].confidence, capture.frames[0].confidence)
+    np.testing.assert_allclose(back.T_base_camera, capture.T_base_camera, atol=1e-9)
+    assert (back.base_frame, back.camera_frame) == ("base_link", "swissranger")
+    assert back.camera.fov_x_deg == pytest.approx(43.6)
+    np.testing.assert_allclose(back.truth.polygon_table_mm, capture.truth.polygon_table_mm)
+    assert back.truth.name == "box"
+
+
+def test_ros2_file_is_metres_and_reads_cleanly_with_mcap_and_rosbags(tmp_path, capture):
+    path = tmp_path / "c.mcap"
+    write_capture(path, capture)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with open(path, "rb") as f:
+            reader = make_reader(f, decoder_factories=[DecoderFactory()])
+            topics = {c.topic for c in reader.get_summary().channels.values()}
+            msgs = list(reader.iter_decoded_messages(topics=["/swissranger/pointcloud2_raw"]))
+        store = get_typestore(Stores.ROS2_HUMBLE)
+        with BagReader(path) as bag:
+            conns = [c for c in bag.connections if c.topic == "/swissranger/pointcloud2_raw"]
+            _, _, raw = next(bag.messages(connections=conns))
+            cloud = store.deserialize_cdr(raw, conns[0].msgtype)
+            tf = [c for c in bag.connections if c.topic == "/tf_static"]
+            tf_msg = store.deserialize_cdr(next(bag.messages(connections=tf))[2], tf[0].msgtype)
+    assert {"/tf_static", "/swissranger/camera_info", "/swissranger/distance/image_raw"} <= topics
+    assert len(msgs) == 2
+    assert (cloud.height, cloud.width, cloud.point_step) == (144, 176, 20)
+    z = np.frombuffer(cloud.data, "<f4").reshape(-1, 5)[:, 2]
+    assert 0.7 < np.nanmedian(z) < 0.9  # metres at the boundary
+    assert tf_msg.transforms[0].transform.translation.z == pytest.approx(0.8)
+
+
+def test_capture_written_by_rosbags_rosbag2_mcap_is_read(tmp_path, capture):
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    PointCloud2 = store.types["sensor_msgs/msg/PointCloud2"]
+    PointField = store.types["sensor_msgs/msg/PointField"]
+    Header = store.types["std_msgs/msg/Header"]
+    Time = store.types["builtin_interfaces/msg/Time"]
+    tfm = store.types
+    T = capture.T_base_camera
+    from scipy.spatial.transform import Rotation
+
+    q = Rotation.from_matrix(T[:3, :3]).as_quat()
+    bag = tmp_path / "bag"
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        c_tf = writer.add_connection("/tf_static", "tf2_msgs/msg/TFMessage", typestore=store)
+        c_pc = writer.add_connection(
+            "/swissranger/pointcloud2_raw", "sensor_msgs/msg/PointCloud2", typestore=store
+        )
+        stamp = Time(sec=1, nanosec=0)
+        ts = tfm["geometry_msgs/msg/TransformStamped"](
+            header=Header(stamp=stamp, frame_id="base_link"),
+            child_frame_id="swissranger",
+            transform=tfm["geometry_msgs/msg/Transform"](
+                translation=tfm["geometry_msgs/msg/Vector3"](*(T[:3, 3] / 1000.0)),
+                rotation=tfm["geometry_msgs/msg/Quaternion"](*q),
+            ),
+        )
+        msg = tfm["tf2_msgs/msg/TFMessage"](transforms=[ts])
+        writer.write(c_tf, 1, store.serialize_cdr(msg, "tf2_msgs/msg/TFMessage"))
+        for i, frame in enumerate(capture.frames):
+            data = np.concatenate(
+                [frame.xyz_mm / 1000.0, frame.intensity[..., None], frame.confidence[..., None]],
+                axis=-1,
+            ).astype("<f4")
+            fields = [
+                PointField(name=n, offset=4 * k, datatype=7, count=1)
+                for k, n in enumerate(["x", "y", "z", "intensity", "confidence"])
+            ]
+            pc = PointCloud2(
+                header=Header(stamp=Time(sec=1, nanosec=i), frame_id="swissranger"),
+                height=144,
+                width=176,
+                fields=fields,
+                is_bigendian=False,
+                point_step=20,
+                row_step=20 * 176,
+                data=data.reshape(-1).view(np.uint8),
+                is_dense=False,
+            )
+            writer.write(c_pc, 2 + i, store.serialize_cdr(pc, "sensor_msgs/msg/PointCloud2"))
+    back = read_capture(bag)  # the rosbag2 directory
+    assert len(back.frames) == 2 and back.truth is None
+    np.testing.assert_allclose(back.frames[0].xyz_mm, capture.frames[0].xyz_mm, atol=1e-3)
+    np.testing.assert_allclose(back.T_base_camera, T, atol=1e-6)
+
+
+def test_configurable_topic_and_missing_topic_lists_the_topics(tmp_path, capture):
+    path = tmp_path / "c.mcap"
+    write_capture(path, capture, topics=Topics(pointcloud="/sr/points"))
+    assert len(read_capture(path, topics=Topics(pointcloud="/sr/points")).frames) == 2
+    with pytest.raises(CaptureError, match=r"no topic /swissranger/pointcloud2_raw.*/sr/points"):
+        read_capture(path)
+
+
+def test_truncated_or_corrupt_file_is_one_clear_error(tmp_path, capture):
+    path = tmp_path / "c.mcap"
+    write_capture(path, capture)
+    data = path.read_bytes()
+    (tmp_path / "cut.mcap").write_bytes(data[: len(data) // 2])
+    with pytest.raises(CaptureError, match=r"cut\.mcap"):
+        read_capture(tmp_path / "cut.mcap")
+    flipped = bytearray(data)
+    flipped[len(data) // 3 : len(data) // 3 + 16] = bytes(range(16))  # inside a chunk
+    (tmp_path / "flipped.mcap").write_bytes(bytes(flipped))
+    with pytest.raises(CaptureError, match=r"flipped\.mcap: not a readable MCAP"):
+        read_capture(tmp_path / "flipped.mcap")
+    (tmp_path / "junk.mcap").write_bytes(b"not an mcap file at all" * 10)
+    with pytest.raises(CaptureError, match=r"junk\.mcap"):
+        read_capture(tmp_path / "junk.mcap")
+    with pytest.raises(InputFileError, match="no such capture"):
+        read_capture(tmp_path / "missing.mcap")
+
+
+def test_cloud_without_float32_xyz_is_refused(tmp_path):
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    t = store.types
+    bag = tmp_path / "bag"
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        c = writer.add_connection(
+            "/swissranger/pointcloud2_raw", "sensor_msgs/msg/PointCloud2", typestore=store
+        )
+        fields = [
+            t["sensor_msgs/msg/PointField"](name=n, offset=8 * k, datatype=8, count=1)
+            for k, n in enumerate("xyz")
+        ]
+        pc = t["sensor_msgs/msg/PointCloud2"](
+            header=t["std_msgs/msg/Header"](
+                stamp=t["builtin_interfaces/msg/Time"](sec=1, nanosec=0), frame_id="swissranger"
+            ),
+            height=144,
+            width=176,
+            fields=fields,
+            is_bigendian=False,
+            point_step=24,
+            row_step=24 * 176,
+            data=np.zeros(24 * 176 * 144, np.uint8),
+            is_dense=False,
+        )
+        writer.write(c, 1, store.serialize_cdr(pc, "sensor_msgs/msg/PointCloud2"))
+    with pytest.raises(CaptureError, match="need float32 x, y, z"):
+        read_capture(bag)
+
+
+def test_calibration_file_replaces_a_missing_transform(tmp_path, capture):
+    from dataclasses import replace
+
+    path = tmp_path / "c.mcap"
+    write_capture(path, replace(capture, T_base_camera=None))
+    assert read_capture(path).T_base_camera is None
+    calib = tmp_path / "calib.yaml"
+    calib.write_text(calibration_yaml("base_link", "swissranger", capture.T_base_camera))
+    back = read_capture(path, calibration=calib)
+    np.testing.assert_allclose(back.T_base_camera, capture.T_base_camera, atol=1e-9)
+    calib.write_text("parent_frame: base_link\n")
+    with pytest.raises(InputFileError, match="needs the keys"):
+        read_capture(path, calibration=calib)
+
+
+def test_write_is_atomic_on_bad_encoding(tmp_path, capture):
+    with pytest.raises(CaptureError, match="valid: ros2, ros1, foxglove"):
+        write_capture(tmp_path / "c.mcap", capture, encoding="ros3")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_committed_recordings_read_with_their_own_message_definitions_and_truth():
+    from pathlib import Path
+
+    from rosbags.highlevel import AnyReader
+
+    files = sorted(Path("recordings").glob("*.mcap"))
+    assert len(files) >= 9 and sum(f.stat().st_size for f in files) < 10e6
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with AnyReader(files[:1], default_typestore=get_typestore(Stores.EMPTY)) as bag:
+            decoded = {c.topic: bag.deserialize(raw, c.msgtype) for c, _, raw in bag.messages()}
+    assert decoded["/swissranger/pointcloud2_raw"].width == 176
+    assert decoded["/swissranger/camera_info"].k[0] == pytest.approx(220.0, abs=0.1)
+    for f in files:
+        cap = read_capture(f)
+        assert cap.truth is not None and cap.truth.name == f.stem
+        assert cap.T_base_camera[2, 3] == pytest.approx(800.0)

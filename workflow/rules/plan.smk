@@ -1,0 +1,45 @@
+# Grasp plans by caging (issue 5): C-space maps of the hand, then a plan, for every capture.
+
+
+rule cspace:
+    input:
+        polygon="results/polygons/{capture}.json",
+    output:
+        maps="results/cspace/{capture}.npz",
+    log:
+        "logs/cspace/{capture}.log",
+    benchmark:
+        "benchmarks/cspace/{capture}.tsv"
+    params:
+        args=plan_args(),
+    conda:
+        "../envs/cagepipe.yaml"
+    shell:
+        "python -m cagepipe cspace --polygon {input.polygon} --out {output.maps} "
+        "{params.args} > {log} 2>&1"
+
+
+rule plan:
+    input:
+        polygon="results/polygons/{capture}.json",
+        maps="results/cspace/{capture}.npz",
+    output:
+        **plan_outputs(),
+    log:
+        "logs/plan/{capture}.log",
+    benchmark:
+        "benchmarks/plan/{capture}.tsv"
+    params:
+        env=RERUN_ENV,
+        args=plan_args(),
+        rerun=plan_rerun_arg,
+    conda:
+        "../envs/cagepipe.yaml"
+    shell:
+        "{params.env}python -m cagepipe plan --polygon {input.polygon} --cspace {input.maps} "
+        "--out {output.plan} --item {wildcards.capture} {params.args} {params.rerun} > {log} 2>&1"
+
+
+rule plans:
+    input:
+        plan_targets(),

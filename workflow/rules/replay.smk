@@ -1,0 +1,28 @@
+# Replay (issue 7): every plan made from a capture, on the Katana through the configured driver.
+
+
+rule replay_plan:
+    input:
+        plan="results/plans/{capture}.json",
+        polygon="results/polygons/{capture}.json",
+    output:
+        **replay_outputs(),
+    log:
+        "logs/replay_plan/{capture}.log",
+    benchmark:
+        "benchmarks/replay_plan/{capture}.tsv"
+    params:
+        env=RERUN_ENV,
+        args=replay_args(),
+        out=replay_out_dir,
+        rerun=replay_rerun_arg,
+    conda:
+        "../envs/cagepipe.yaml"
+    shell:
+        "{params.env}python -m cagepipe replay --plan {input.plan} --polygon {input.polygon} "
+        "{params.args} --out {params.out} {params.rerun} > {log} 2>&1"
+
+
+rule replay:
+    input:
+        replay_targets(),

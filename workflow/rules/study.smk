@@ -1,0 +1,255 @@
+# The formation study (issue 4): shards (set x chunk of shapes x every formation), tables,
+# figures, claims, Rerun summaries; the fine sweep of w and h.
+
+
+rule study_formations:
+    output:
+        "results/study/formations.json",
+    log:
+        "logs/study_formations/study.log",
+    benchmark:
+        "benchmarks/study_formations/study.tsv"
+    params:
+        args=study_formation_args(),
+    conda:
+        "../envs/cagepipe.yaml"
+    shell:
+        "python -m cagepipe study formations {params.args} --out {output} > {log} 2>&1"
+
+
+rule sweep_formations:
+    output:
+        "results/study/sweep/formations.json",
+    log:
+        "logs/sweep_formations/sweep.log",
+    benchmark:
+        "benchmarks/sweep_formations/sweep.tsv"
+    params:
+        args=sweep_formation_args(),
+    conda:
+        "../envs/cagepipe.yaml"
+    shell:
+        "python -m cagepipe study formations {params.args} --out {output} > {log} 2>&1"
+
+
+rule study_shard:
+    input:
+        shapes="results/shapes/{shape_set}.parquet",
+        formations="results/study/formations.json",
+    output:
+        "results/study/{shape_set}/{shard}.parquet",
+    log:
+        "logs/study_shard/{shape_set}/{shard}.log",
+    benchmark:
+        "benchmarks/study_shard/{shape_set}/{shard}.tsv"
+    params:
+        shard=study_shard_args,
+        grid=grid_args(),
+    conda:
+        "../envs/cagepipe.yaml"
+    shell:
+        "python -m cagepipe study run --shapes {input.shapes} --formations {input.formations} "
+        "{params.shard} {params.grid} --out {output} > {log} 2>&1"
+
+
+rule sweep_shard:
+    input:
+        shapes="results/shapes/{shape_set}.parquet",
+        formations="results/study/sweep/formations.json",
+    output:
+        "results/study/sweep/{shape_set}/{shard}.parquet",
+    log:
+        "logs/sweep_shard/{shape_set}/{shard}.log",
+    benchmark:
+        "benchmarks/sweep_shard/{shape_set}/{shard}.tsv"
+    params:
+        shard=sweep_shard_args,
+        grid=grid_args(),
+    conda:
+        "../envs/cagepipe.yaml"
+    shell:
+        "python -m cagepipe study run --shapes {input.shapes} --formations {input.formations} "
+        "{params.shard} {params.grid} --out {output} > {log} 2>&1"
+
+
+rule study_tables:
+    input:
+        shards=study_shards(),
+        formations="results/study/formations.json",
+    output:
+        csv=expand("results/study/tables/{table}.csv", table=STUDY_TABLES),
+        parquet=expand("results/study/tables/{table}.parquet", table=STUDY_TABLES),
+    log:
+        "logs/study_tables/study.log",
+    benchmark:
+        "benchmarks/study_tables/study.tsv"
+    params:
+        folder=lambda wildcards, output: os.path.dirname(output.csv[0]),
+    conda:
+        "../envs/cagepipe.yaml"
+    shell:
+        "python -m cagepipe study tables --shards {input.shards} "
+        "--formations {input.formations} --out-dir {params.folder} > {log} 2>&1"
+
+
+rule study_figures:
+    input:
+        tables=rules.study_tables.output.parquet,
+        formations="results/study/formations.json",
+        shapes=expand("results/shapes/{shape_set}.parquet", shape_set=SHAPE_SETS),
+    output:
+        report(
+            "results/study/figures/fig08_basic_rate.png",
+            caption="../report/fig08_basic_rate.rst",
+            category="Formation study",
+        ),
+        report(
+            "results/study/figures/fig08_failures.png",
+            caption="../report/fig08_failures.rst",
+            category="Formation study",
+        ),
+        report(
+            "results/study/figures/fig09_10_rows.png",
+            caption="../report/fig09_10_rows.rst",
+            category="Formation study",
+        ),
+        report(
+            "results/study/figures/fig11_formations.png",
+            caption="../report/fig11_formations.rst",
+            category="Formation study",
+        ),
+        report(
+            "results/study/figures/comparison.png",
+            caption="../report/comparison.rst",
+            category="Formation study",
+        ),
+    log:
+        "logs/study_figures/study.log",
+    benchmark:
+        "benchmarks/study_figures/study.tsv"
+    params:
+        tables=lambda wildcards, input: os.path.dirname(input.tables[0]),
+        folder=lambda wildcards, output: os.path.dirname(output[0]),
+        examples=config["study"]["failure_examples"],
+    conda:
+        "../envs/cagepipe.yaml"
+    shell:
+        "python -m cagepipe study figures --tables {params.tables} "
+        "--formations {input.formations} --shapes {input.shapes} "
+        "--examples {params.examples} --out-dir {params.folder} > {log} 2>&1"
+
+
+rule sweep_tables:
+    input:
+        shards=sweep_shards,
+        formations="results/study/sweep/formations.json",
+    output:
+        csv=expand("results/study/sweep/tables/{table}.csv", table=SWEEP_TABLES),
+        parquet=expand("results/study/sweep/tables/{table}.parquet", table=SWEEP_TABLES),
+    log:
+        "logs/sweep_tables/sweep.log",
+    benchmark:
+        "benchmarks/sweep_tables/sweep.tsv"
+    params:
+        folder=lambda wildcards, output: os.path.dirname(output.csv[0]),
+    conda:
+        "../envs/cagepipe.yaml"
+    shell:
+        "python -m cagepipe study tables --sweep --shards {input.shards} "
+        "--formations {input.formations} --out-dir {params.folder} > {log} 2>&1"
+
+
+rule sweep_figures:
+    input:
+        tables=rules.sweep_tables.output.parquet,
+        formations="results/study/sweep/formations.json",
+    output:
+        report(
+            "results/study/sweep/figures/sweep_heatmap.png",
+            caption="../report/sweep_heatmap.rst",
+            category="Fine sweep",
+        ),
+        report(
+            "results/study/sweep/figures/sweep_fixed_h.png",
+            caption="../report/sweep_fixed_h.rst",
+            category="Fine sweep",
+        ),
+    log:
+        "logs/sweep_figures/sweep.log",
+    benchmark:
+        "benchmarks/sweep_figures/sweep.tsv"
+    params:
+        tables=lambda wildcards, input: os.path.dirname(input.tables[0]),
+        folder=lambda wildcards, output: os.path.dirname(output[0]),
+    conda:
+        "../envs/cagepipe.yaml"
+    shell:
+        "python -m cagepipe study figures --sweep --tables {params.tables} "
+        "--formations {input.formations} --out-dir {params.folder} > {log} 2>&1"
+
+
+rule study_claims:
+    input:
+        study=rules.study_tables.output.parquet,
+        sweep=rules.sweep_tables.output.parquet,
+        formations="results/study/formations.json",
+    output:
+        md=report(
+            "results/study/claims.md",
+            caption="../report/claims.rst",
+            category="Claims",
+        ),
+        csv="results/study/claims.csv",
+    log:
+        "logs/study_claims/claims.log",
+    benchmark:
+        "benchmarks/study_claims/claims.tsv"
+    params:
+        study=lambda wildcards, input: os.path.dirname(input.study[0]),
+        sweep=lambda wildcards, input: os.path.dirname(input.sweep[0]),
+    conda:
+        "../envs/cagepipe.yaml"
+    shell:
+        "python -m cagepipe study claims --study-tables {params.study} "
+        "--sweep-tables {params.sweep} --formations {input.formations} --out {output.md} "
+        "> {log} 2>&1"
+
+
+rule study_rerun:
+    input:
+        shards=study_set_shards,
+        shapes="results/shapes/{shape_set}.parquet",
+        formations="results/study/formations.json",
+    output:
+        summary="results/rerun/study/{shape_set}.rrd",
+        failures=directory("results/rerun/study/{shape_set}-failures"),
+    log:
+        "logs/study_rerun/{shape_set}.log",
+    benchmark:
+        "benchmarks/study_rerun/{shape_set}.tsv"
+    params:
+        env=RERUN_ENV,
+        grid=grid_args(),
+        examples=config["study"]["failure_examples"],
+    conda:
+        "../envs/cagepipe.yaml"
+    shell:
+        "{params.env}python -m cagepipe study rerun --shards {input.shards} "
+        "--shapes {input.shapes} --formations {input.formations} "
+        "--examples {params.examples} {params.grid} --out {output.summary} "
+        "--failures-dir {output.failures} > {log} 2>&1"
+
+
+rule study:
+    input:
+        study_targets(),
+
+
+rule sweep:
+    input:
+        sweep_targets(),
+
+
+rule claims:
+    input:
+        "results/study/claims.md",

@@ -1,0 +1,125 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: cagepipe grasp plan
+description: >
+  A grasp plan by caging for one object (results/plans/{item}.json), written by
+  `cagepipe plan`. Lengths in mm, angles in rad; configurations in the table frame.
+type: object
+required:
+  [version, verdict, reason, polygon, hand, grid, n_b, certified, pregrasp, clearance_mm,
+   clearance_grid_mm, clearance_exact_mm, grasp_width_mm, broke_at_width_mm, components,
+   squeeze]
+additionalProperties: false
+$defs:
+  number_or_null:
+    type: [number, "null"]
+  numbers:
+    type: array
+    items: {type: number}
+properties:
+  version:
+    description: plan file format version
+    const: 1
+  verdict:
+    description: planned (safe to execute) or rejected
+    enum: [planned, rejected]
+  reason:
+    description: one sentence with the numbers behind the verdict
+    type: string
+    minLength: 1
+  polygon:
+    description: the object outline in the table frame
+    type: object
+    required: [vertices]
+    properties:
+      vertices:
+        type: array
+        minItems: 3
+        items: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+  hand:
+    description: the one-actuator hand (h fixed along y, w actuated along x)
+    type: object
+    required: [fixed_distance_mm, finger_radius_mm, width_min_mm, width_max_mm, square]
+    additionalProperties: false
+    properties:
+      fixed_distance_mm: {type: number, exclusiveMinimum: 0}
+      finger_radius_mm: {type: number, minimum: 0}
+      width_min_mm: {type: number, exclusiveMinimum: 0}
+      width_max_mm: {type: number, exclusiveMinimum: 0}
+      square: {type: boolean, description: "w = h, the Fig. 1(d) hand"}
+  grid:
+    description: the C-space grid, centred on centre_mm (table frame)
+    type: object
+    required: [nx, ny, ntheta, extent_mm, cell_mm, centre_mm]
+    properties:
+      nx: {type: integer}
+      ny: {type: integer}
+      ntheta: {type: integer}
+      extent_mm: {type: number}
+      cell_mm: {type: number}
+      centre_mm: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+  n_b:
+    description: caged when the largest region has more than n_b boxes
+    type: integer
+    minimum: 0
+  certified:
+    description: certified obstacle rule used
+    type: boolean
+  pregrasp:
+    description: the optimal caging configuration (null when the object is not cageable)
+    oneOf:
+      - type: "null"
+      - type: object
+        required: [x_mm, y_mm, theta_rad, width_mm]
+        additionalProperties: false
+        properties:
+          x_mm: {type: number}
+          y_mm: {type: number}
+          theta_rad: {type: number, minimum: 0, exclusiveMaximum: 6.283185307179587}
+          width_mm: {type: number, exclusiveMinimum: 0}
+  clearance_mm:
+    description: >
+      radius of the C-space ball (metric sqrt(dx² + dy² + (reach·dθ)²)) around the pre-grasp
+      that is collision-free for the exact polygon and inside the caging region
+    $ref: "#/$defs/number_or_null"
+  clearance_grid_mm:
+    description: the grid bound of the clearance (distance to the region's surface)
+    $ref: "#/$defs/number_or_null"
+  clearance_exact_mm:
+    description: the exact-geometry bound of the clearance
+    $ref: "#/$defs/number_or_null"
+  grasp_width_mm:
+    description: width where the caging region vanishes and the object is held (planned only)
+    $ref: "#/$defs/number_or_null"
+  broke_at_width_mm:
+    description: width where the cage broke during the squeeze (null unless it broke)
+    $ref: "#/$defs/number_or_null"
+  components:
+    description: caging-region sizes over the hand's widths
+    type: object
+    required: [widths_mm, largest_boxes, pregrasp_regions]
+    properties:
+      widths_mm: {$ref: "#/$defs/numbers"}
+      largest_boxes:
+        description: boxes of the largest caging region at each width
+        type: array
+        items: {type: integer, minimum: 0}
+      pregrasp_regions:
+        description: every caging region's size at the pre-grasp width, largest first
+        type: array
+        items: {type: integer, minimum: 1}
+  squeeze:
+    description: the region tracked while the hand closes (null when not cageable)
+    oneOf:
+      - type: "null"
+      - type: object
+        required: [outcome, end_width_mm, widths_mm, region_boxes, region_volume_mm2_rad]
+        properties:
+          outcome: {enum: [held, broken, not held]}
+          end_width_mm: {type: number}
+          widths_mm: {$ref: "#/$defs/numbers"}
+          region_boxes: {type: array, items: {type: integer, minimum: 0}}
+          region_volume_mm2_rad: {$ref: "#/$defs/numbers"}
+  elapsed_ms:
+    description: wall time of each planning phase
+    type: object
+    additionalProperties: {type: number}
