@@ -36,7 +36,6 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-import cv2
 import numpy as np
 import pandas as pd
 
@@ -98,29 +97,7 @@ class TargetObject:
     height_mm: float = 30.0
 
 
-def _regular(n: int, phase: float = 0.0) -> np.ndarray:
-    a = phase + 2 * np.pi * np.arange(n) / n
-    return np.c_[np.cos(a), np.sin(a)]
-
-
-_DEMO_OUTLINES = {
-    # the demo objects of scripts/make_recordings.py (paper, section V: box, octagon, triangle,
-    # concave polygons), each scaled to a 75 mm enclosing circle
-    "box": (np.array([[-3.0, -2.0], [3.0, -2.0], [3.0, 2.0], [-3.0, 2.0]]), 40.0),
-    "octagon": (_regular(8, np.pi / 8), 30.0),
-    "triangle": (np.array([[-1.0, -0.8], [1.0, -0.8], [0.1, 1.0]]), 30.0),
-    "concave_l": (np.array([[0, 0], [3, 0], [3, 1], [1, 1], [1, 3], [0, 3]], float), 35.0),
-    "concave_u": (
-        np.array([[0, 0], [3, 0], [3, 3], [2, 3], [2, 1], [1, 1], [1, 3], [0, 3]], float),
-        35.0,
-    ),
-}
-DEMO_NAMES = tuple(_DEMO_OUTLINES)
-
-
-def _fit_circle(v: np.ndarray, diameter_mm: float) -> np.ndarray:
-    (cx, cy), r = cv2.minEnclosingCircle(np.asarray(v, np.float32))
-    return (np.asarray(v, float) - [cx, cy]) * (0.5 * diameter_mm / r)
+DEMO_NAMES = tuple(shapes.DEMO_OUTLINES)
 
 
 def object_set(
@@ -148,8 +125,10 @@ def object_set(
             f"unknown demo object(s) {', '.join(unknown)}; valid: {', '.join(DEMO_NAMES)}"
         )
     out = [
-        TargetObject(f"demo-{name}", "demo", name, Polygon(_fit_circle(v, DEMO_DIAMETER_MM)), h)
-        for name, (v, h) in _DEMO_OUTLINES.items()
+        TargetObject(
+            f"demo-{name}", "demo", name, Polygon(shapes.fit_circle(v, DEMO_DIAMETER_MM)), h
+        )
+        for name, (v, h) in shapes.DEMO_OUTLINES.items()
         if name in demo
     ]
     for group in sorted(shapes.GROUPS):

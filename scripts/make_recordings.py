@@ -17,21 +17,17 @@ import cv2
 import numpy as np
 
 from cagepipe.mcap_io import write_capture
+from cagepipe.shapes import DEMO_OUTLINES, fit_circle, regular_outline
 from cagepipe.sr4000 import default_camera_pose, simulate_capture
 
 DIAMETER_MM = 75.0
 MPEG7 = {"mpeg7_apple": "apple-1.gif", "mpeg7_hammer": "hammer-1.gif"}
 
 
-def _regular(n: int, phase: float = 0.0) -> np.ndarray:
-    a = phase + 2 * np.pi * np.arange(n) / n
-    return np.c_[np.cos(a), np.sin(a)]
-
-
 def _star(seed: int, n: int = 9) -> np.ndarray:
     """A random star: vertices at equal angles, radii uniform in [0.35, 1] (Alg. 1 style)."""
     rng = np.random.default_rng(seed)
-    return _regular(n) * rng.uniform(0.35, 1.0, size=(n, 1))
+    return regular_outline(n) * rng.uniform(0.35, 1.0, size=(n, 1))
 
 
 def _mpeg7(path: Path) -> np.ndarray:
@@ -46,23 +42,10 @@ def _mpeg7(path: Path) -> np.ndarray:
     return simple.astype(np.float64) * [1.0, -1.0]
 
 
-def _fit_circle(v: np.ndarray) -> np.ndarray:
-    """Scale and centre the outline so that its smallest enclosing circle is DIAMETER_MM."""
-    (cx, cy), r = cv2.minEnclosingCircle(v.astype(np.float32))
-    return (v - [cx, cy]) * (0.5 * DIAMETER_MM / r)
-
-
 def shapes(mpeg7: Path) -> dict[str, tuple[np.ndarray, float]]:
     """{name: (outline before scaling, height mm)} of the recorded objects."""
     out = {
-        "box": (np.array([[-3.0, -2.0], [3.0, -2.0], [3.0, 2.0], [-3.0, 2.0]]), 40.0),
-        "octagon": (_regular(8, np.pi / 8), 30.0),
-        "triangle": (np.array([[-1.0, -0.8], [1.0, -0.8], [0.1, 1.0]]), 30.0),
-        "concave_l": (np.array([[0, 0], [3, 0], [3, 1], [1, 1], [1, 3], [0, 3]], float), 35.0),
-        "concave_u": (
-            np.array([[0, 0], [3, 0], [3, 3], [2, 3], [2, 1], [1, 1], [1, 3], [0, 3]], float),
-            35.0,
-        ),
+        **DEMO_OUTLINES,
         "star_7": (_star(7), 30.0),
         "star_11": (_star(11), 30.0),
     }
@@ -80,7 +63,7 @@ def main() -> None:
     for k, (name, (outline, height)) in enumerate(shapes(args.mpeg7).items()):
         pose = (300.0 + 8.0 * np.sin(k), 10.0 * np.cos(1.7 * k), 0.37 * k)
         capture = simulate_capture(
-            _fit_circle(outline),
+            fit_circle(outline, DIAMETER_MM),
             pose,
             height_mm=height,
             seed=100 + k,
