@@ -187,18 +187,18 @@ def test_fingers_at_the_pregrasp_are_the_planned_formation(tmp_path):
     assert np.linalg.norm(anim.object_mm[-1, :, :2].mean(0) - anim.object_mm[0, :, :2].mean(0)) > 50
 
 
-CAPTURE_PLANS = sorted(
-    ROOT / "results/plans" / f"{p.stem}.json"
-    for p in (ROOT / "recordings").glob("*.mcap")
-    if (ROOT / "results/plans" / f"{p.stem}.json").is_file()
-)
+RECORDINGS = sorted((ROOT / "recordings").glob("*.mcap"))
 
 
-@pytest.mark.parametrize("plan", CAPTURE_PLANS, ids=[p.stem for p in CAPTURE_PLANS])
-def test_every_capture_plan_replays_in_sim_within_1_mm_and_1_degree(plan, tmp_path):
-    polygon = ROOT / "results/polygons" / plan.name
-    report = replay(plan, "sim", tmp_path, capture_polygon=polygon).report
-    if read_plan(plan)["verdict"] == "rejected":
-        pytest.skip(f"{plan.name} was rejected by the planner: {report['reason']}")
+@pytest.mark.parametrize("capture", RECORDINGS, ids=[p.stem for p in RECORDINGS])
+def test_every_capture_plan_replays_in_sim_within_1_mm_and_1_degree(capture, tmp_path):
+    polygon, plan = tmp_path / "polygon.json", tmp_path / "plan.json"
+    assert main(["perceive", "--capture", str(capture), "--out", str(polygon)]) == 0
+    assert main(["plan", "--polygon", str(polygon), "--out", str(plan)]) == 0
+    report = replay(plan, "sim", tmp_path / "replay", capture_polygon=polygon).report
+    if read_plan(plan)["verdict"] == "rejected":  # a rejected plan replays nothing, says why
+        assert report["verdict"] == "rejected" and not report["reached"] and report["reason"]
+        return
     assert report["reached"], report["reason"]
     assert report["pregrasp_error_mm"] <= 1.0 and report["pregrasp_error_deg"] <= 1.0
+    assert report["limit_violations"] == []
