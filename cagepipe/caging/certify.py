@@ -22,19 +22,25 @@ error h/√2 is added to ρ. A box whose centre is farther than R_far = R_obj + 
 from the polygon's centroid is *far*: every configuration in it, and on the ray outwards from
 it, is free, so reaching a far box means reaching infinity.
 
-At each level the certifier searches, best-first (outermost boxes first), from q0's box:
+At each level the certifier searches from q0's box, first through the fewest uncertain boxes,
+then outermost first:
 
 1. the 26-connected component of non-wall boxes (a continuous path can cross a box edge or
    corner). If it is exhausted without a far box, every collision-free path from q0 stays in
    it: **cage** proven; its certainly-free boxes give the certified region volume.
-2. Otherwise, a 6-connected path of certainly-free boxes to a far box; failing that, the
-   26-connected path of non-wall boxes that reached the far box. Either path, through the box
-   centres, is then checked densely on the exact geometry (steps never longer than half the
-   current clearance, so the continuous path is free): **escape** proven, with the narrowest
-   gap and where it is.
+2. Otherwise the chain of boxes that reached the far box (or a 6-connected chain of
+   certainly-free boxes) is turned into an exact path (`caging.escape.exact_chain`): a free
+   configuration is sought in each uncertain box by maximising the exact clearance, and
+   consecutive ones are joined by segments checked densely on the exact polygon (each step
+   moves every finger by at most half the current clearance, so the continuous path is free):
+   **escape** proven, with the narrowest gap and where it is. Once the leak runs through
+   finest-level boxes, a box where no free configuration is found is left out (taken as a
+   wall for the escape search only, never for the cage proof) and another chain is sought,
+   up to `Refinement.escape_chains` chains: passages narrower than the boxes' margins ρ are
+   proven this way.
 3. Otherwise the uncertain boxes along the leak are split (next level) and the search runs
-   again; when the leak runs through floor boxes only, or after `Refinement.max_rounds`
-   rounds, the answer is **undecided**, with the level reached.
+   again; when the leak runs through floor boxes only and no exact path is found, or after
+   `Refinement.max_rounds` rounds, the answer is **undecided**, with the level reached.
 
 Box statuses are kept in dense blocks of 8 × 8 × 8 boxes per level, allocated where a coarser
 box is split (`_Partition`).
@@ -51,6 +57,13 @@ import numpy as np
 import shapely
 
 from cagepipe.caging.cspace import Grid
+from cagepipe.caging.escape import (
+    EscapePath,
+    clearance,
+    confirm_path,
+    exact_chain,
+    signed_distance,
+)
 from cagepipe.caging.regions import CageResult
 from cagepipe.errors import CagepipeError
 from cagepipe.geometry.formation import Formation
@@ -87,6 +100,10 @@ class Refinement:
     max_rounds : int
         Leak refinements (search, split along the leak, search again) before the answer
         counts as undecided at the level reached.
+    escape_chains : int
+        Chains of boxes tried for an exact escape once the leak runs through finest-level
+        boxes (a chain's boxes where no free configuration is found are left out of the
+        next one's search).
     polish_levels, polish_boxes : int
         A proven cage's component is then refined up to `polish_levels` more times while
         it has fewer than `polish_boxes` boxes (more certainly-free volume, larger margins).
@@ -100,6 +117,7 @@ class Refinement:
     polish_boxes: int = 200_000
     leak_reach: int = 3
     max_rounds: int = 16
+    escape_chains: int = 64
 
     def __post_init__(self) -> None:
         if int(self.start_level) != self.start_level or self.start_level < 0:
@@ -110,8 +128,10 @@ class Refinement:
                 raise CertifyError(f"{name} must be > 0, got {value}")
         if self.max_boxes < 1000:
             raise CertifyError(f"max_boxes must be >= 1000, got {self.max_boxes}")
-        if int(self.max_rounds) != self.max_rounds or self.max_rounds < 1:
-            raise CertifyError(f"max_rounds must be an integer >= 1, got {self.max_rounds}")
+        for name in ("max_rounds", "escape_chains"):
+            value = getattr(self, name)
+            if int(value) != value or value < 1:
+                raise CertifyError(f"{name} must be an integer >= 1, got {value}")
 
     def levels(self, grid: Grid) -> list[int]:
         """Levels ℓ from start_level down to the last one not finer than both floors."""
@@ -229,25 +249,6 @@ class Region:
 
 
 @dataclass(frozen=True, eq=False)
-class EscapePath:
-    """A confirmed escape: a continuous path, checked on the exact geometry.
-
-    Attributes
-    ----------
-    configurations : (P, 3) float64 ndarray
-        Polyline from the start configuration to a far configuration (x_mm, y_mm, θ_rad).
-    narrowest_gap_mm : float
-        Smallest finger-to-object clearance met along the path (mm).
-    narrowest_at : (3,) float64 ndarray
-        Configuration where it is met.
-    """
-
-    configurations: np.ndarray
-    narrowest_gap_mm: float
-    narrowest_at: np.ndarray
-
-
-@dataclass(frozen=True, eq=False)
 class Certificate:
     """The certifier's answer for one candidate configuration.
 
@@ -320,43 +321,6 @@ def _geometry(polygon: Polygon, formation: Formation) -> _Geometry:
     )
 
 
-@numba.njit(cache=True, fastmath=False)
-def _signed_distance(segments: np.ndarray, px: float, py: float) -> float:
-    """Exact signed distance (mm) of point p to the polygon: negative inside."""
-    best = np.inf
-    inside = False
-    for m in range(segments.shape[0]):
-        x1, y1, x2, y2 = segments[m, 0], segments[m, 1], segments[m, 2], segments[m, 3]
-        dx, dy = x2 - x1, y2 - y1
-        length2 = dx * dx + dy * dy
-        u = 0.0
-        if length2 > 0:
-            u = ((px - x1) * dx + (py - y1) * dy) / length2
-            u = min(max(u, 0.0), 1.0)
-        ex, ey = x1 + u * dx - px, y1 + u * dy - py
-        d2 = ex * ex + ey * ey
-        if d2 < best:
-            best = d2
-        if (y1 > py) != (y2 > py):
-            xc = x1 + (py - y1) * dx / dy
-            if px < xc:
-                inside = not inside
-    d = np.sqrt(best)
-    return -d if inside else d
-
-
-@numba.njit(cache=True)
-def _clearance(segments, offsets, r_f, x, y, th):
-    """min over fingers of g = signed distance - r_f at configuration (x, y, θ)."""
-    c, s = np.cos(th), np.sin(th)
-    low = np.inf
-    for k in range(offsets.shape[0]):
-        fx, fy = offsets[k, 0], offsets[k, 1]
-        g = _signed_distance(segments, x + c * fx - s * fy, y + s * fx + c * fy) - r_f
-        low = min(low, g)
-    return low
-
-
 @numba.njit(cache=True)
 def _field_value(field, px, py):
     """Signed distance at the lattice node nearest p (within h/√2 of the exact one), the
@@ -371,7 +335,7 @@ def _field_value(field, px, py):
     if not done[a, b]:
         for uu in range(a * tile, min((a + 1) * tile, lattice.shape[0])):
             for vv in range(b * tile, min((b + 1) * tile, lattice.shape[1])):
-                lattice[uu, vv] = _signed_distance(segments, meta[0] + uu * h, meta[1] + vv * h)
+                lattice[uu, vv] = signed_distance(segments, meta[0] + uu * h, meta[1] + vv * h)
         done[a, b] = True
     return lattice[u, v]
 
@@ -482,6 +446,7 @@ def _search(
     split,
     stamp,
     mark,
+    weighted,
 ):
     """Best-first (outermost first) search over the boxes of a mixed-resolution partition.
 
@@ -490,15 +455,18 @@ def _search(
     connect26: boxes whose closures meet, over non-wall boxes; else boxes sharing a face
     patch, over certainly-free ones. Seeds are (level, t, i, j) rows of partition boxes.
     A box is visited when its `stamp` equals `mark` (boxes off the coarsest window are far).
+    `weighted`: boxes reached through fewer uncertain boxes first (then outermost first).
     Returns (outcome, boxes (level, t, i, j, status), parent index per box, far box or -1).
     """
     need = 1 if connect26 else 2
     rows = [(np.int64(0), np.int64(0), np.int64(0), np.int64(0), np.int64(0))]
     parent = [np.int64(0)]
+    cost = [0.0]
     heap = [(0.0, np.int64(0))]
     stack = [(np.int64(0), np.int64(0), np.int64(0), np.int64(0))]
     rows.pop()
     parent.pop()
+    cost.pop()
     heap.pop()
     stack.pop()
     for n in range(seeds.shape[0]):
@@ -515,13 +483,14 @@ def _search(
             stamp[slot] = mark
         rows.append((lv, t, i, j, st))
         parent.append(np.int64(-1))
+        cost.append(1e4 if (weighted and st == 1) else 0.0)
         x = -extent + (i + 0.5) * cell[lv] - centre_x
         y = -extent + (j + 0.5) * cell[lv] - centre_y
-        heapq.heappush(heap, (-np.hypot(x, y), np.int64(len(rows) - 1)))
+        heapq.heappush(heap, (cost[-1] - np.hypot(x, y), np.int64(len(rows) - 1)))
     while len(heap) > 0:
-        negr, idx = heapq.heappop(heap)
+        key, idx = heapq.heappop(heap)
         m, t, i, j, _ = rows[idx]
-        if -negr >= far_reach + cell[m]:
+        if cost[idx] - key >= far_reach + cell[m]:
             return 1, rows, parent, idx
         if len(rows) > cap:
             return 2, rows, parent, np.int64(-1)
@@ -583,10 +552,20 @@ def _search(
                             stamp[slot] = mark
                         rows.append((lb, tb, ib, jb, st))
                         parent.append(np.int64(idx))
+                        cost.append(cost[idx] + (1e4 if (weighted and st == 1) else 0.0))
                         x = -extent + (ib + 0.5) * cell[lb] - centre_x
                         y = -extent + (jb + 0.5) * cell[lb] - centre_y
-                        heapq.heappush(heap, (-np.hypot(x, y), np.int64(len(rows) - 1)))
+                        heapq.heappush(heap, (cost[-1] - np.hypot(x, y), np.int64(len(rows) - 1)))
     return 0, rows, parent, np.int64(-1)
+
+
+@numba.njit(cache=True)
+def _slots(win, table, boxes):
+    """Storage index of each box (level, t, i, j), -1 when its block is not allocated."""
+    out = np.empty(boxes.shape[0], dtype=np.int64)
+    for n in range(boxes.shape[0]):
+        out[n] = _slot(win, table, boxes[n, 0], boxes[n, 1], boxes[n, 2], boxes[n, 3])
+    return out
 
 
 @numba.njit(cache=True)
@@ -605,36 +584,6 @@ def _mark(win, table, split, boxes):
             split[slot] = 1
             new += 1
     return new
-
-
-@numba.njit(cache=True)
-def _check_path(segments, offsets, reach, r_f, path):
-    """Dense exact check of the polyline `path` (P, 3): every step moves each finger by at
-    most half the clearance at its start, so the continuous path is free when every sampled
-    clearance is positive. Returns (ok, narrowest clearance, its index along a sample)."""
-    narrowest = np.inf
-    where = path[0].copy()
-    for p in range(path.shape[0] - 1):
-        a = path[p]
-        b = path[p + 1]
-        dth = b[2] - a[2]
-        dth = (dth + np.pi) % (2 * np.pi) - np.pi  # shortest way round
-        travel = np.hypot(b[0] - a[0], b[1] - a[1]) + reach * abs(dth)  # finger motion bound
-        u = 0.0
-        while True:
-            x = a[0] + u * (b[0] - a[0])
-            y = a[1] + u * (b[1] - a[1])
-            th = a[2] + u * dth
-            g = _clearance(segments, offsets, r_f, x, y, th)
-            if g < narrowest:
-                narrowest = g
-                where[0], where[1], where[2] = x, y, th
-            if g <= 1e-9:
-                return False, narrowest, where
-            if u >= 1.0 or travel <= 0:
-                break
-            u = min(1.0, u + 0.5 * g / travel)
-    return True, narrowest, where
 
 
 def _rho(geom: _Geometry, level: Level) -> np.ndarray:
@@ -723,6 +672,7 @@ class _Partition:
         self.split = np.zeros(n0 * 512, dtype=np.int8)
         self.stamp = np.zeros(n0 * 512, dtype=np.int32)
         self.stamps = 0
+        self.found: dict = {}  # box → configuration found in it by the exact escape search
 
     def _table_index(self, boxes: np.ndarray) -> np.ndarray:
         """Index into `table` of the blocks of boxes (level, t, i, j) (-1 off the levels)."""
@@ -773,6 +723,19 @@ class _Partition:
         _, child = np.unique(blocks @ np.array([1 << 60, 1 << 40, 1 << 20, 1]), return_index=True)
         self._allocate(np.concatenate([boxes[first], children[child]]))
         return _mark(self.win, self.table, self.split, boxes)
+
+    def exclude(self, boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Take boxes (level, t, i, j) as walls until `restore`; returns their slots and
+        statuses."""
+        slots = _slots(self.win, self.table, np.asarray(boxes, dtype=np.int64))
+        slots = slots[slots >= 0]
+        old = self.status[slots].copy()
+        self.status[slots] = WALL
+        return slots, old
+
+    def restore(self, slots: np.ndarray, old: np.ndarray) -> None:
+        """Undo `exclude`."""
+        self.status[slots] = old
 
     @property
     def resolution(self) -> Level:
@@ -829,7 +792,9 @@ class _Partition:
                 return np.array([m, t, i, j], dtype=np.int64)
         raise AssertionError("unreachable")
 
-    def search(self, seeds: np.ndarray, *, connect26: bool, cap: int) -> _Search:
+    def search(
+        self, seeds: np.ndarray, *, connect26: bool, cap: int, weighted: bool = False
+    ) -> _Search:
         g = self.geom
         self.stamps += 1
         outcome, rows, parent, far = _search(
@@ -856,6 +821,7 @@ class _Partition:
             self.split,
             self.stamp,
             np.int32(self.stamps),
+            weighted,
         )
         boxes = np.array(rows, dtype=np.int64).reshape(-1, 5)
         return _Search(int(outcome), boxes, np.asarray(parent, dtype=np.int64), int(far))
@@ -872,17 +838,14 @@ class _Partition:
 def _path_to(part: _Partition, search: _Search, start: np.ndarray) -> tuple:
     """Polyline from `start` through the boxes to the far box: each step goes through the
     meeting patch of two consecutive (closed) boxes, θ unwrapped. Returns the points, per
-    point the box it may move in (lo, hi: (P, 3)) while staying on the boxes' chain, and
-    whether that box lies in a certainly-free box (then every point of it is free)."""
-    chain = []
-    idx = search.far
-    while idx >= 0:
-        chain.append(idx)
-        idx = int(search.parent[idx])
-    rows = search.boxes[chain[::-1]]
+    point the box it may move in (lo, hi: (P, 3)) while staying on the boxes' chain, whether
+    that box lies in a certainly-free box (then every point of it is free), and the row of
+    `search.boxes` a point stands for (-1 for the start and the patches)."""
+    chain = _chain(search)
+    rows = search.boxes[chain]
     lo, hi = part.extents(rows)
     free = rows[:, 4] == FREE
-    boxes = [(start, start, False)]
+    boxes = [(start, start, False, -1)]
     previous = None
     for a in range(len(lo)):
         low, high = lo[a].copy(), hi[a].copy()
@@ -892,84 +855,46 @@ def _path_to(part: _Partition, search: _Search, start: np.ndarray) -> tuple:
         high[2] += shift
         if previous is not None:
             patch = (np.maximum(low, previous[0]), np.minimum(high, previous[1]))
-            boxes.append((*patch, free[a] or free[a - 1]))
-        boxes.append((low, high, free[a]))
+            boxes.append((*patch, free[a] or free[a - 1], -1))
+        boxes.append((low, high, free[a], int(chain[a])))
         previous = (low, high)
     blo = np.array([b[0] for b in boxes])
     bhi = np.array([b[1] for b in boxes])
-    return 0.5 * (blo + bhi), blo, bhi, np.array([b[2] for b in boxes])
+    owner = np.array([b[3] for b in boxes], dtype=np.int64)
+    return 0.5 * (blo + bhi), blo, bhi, np.array([b[2] for b in boxes]), owner
 
 
-@numba.njit(cache=True)
-def _retract(segments, offsets, r_f, q, lo, hi, iterations):
-    """Pattern search for the configuration of box [lo, hi] near q with the largest clearance."""
-    best = _clearance(segments, offsets, r_f, q[0], q[1], q[2])
-    step = 0.25 * (hi - lo)
-    for _ in range(iterations):
-        improved = False
-        for axis in range(3):
-            for sign in (-1.0, 1.0):
-                cand = q.copy()
-                cand[axis] = min(max(cand[axis] + sign * step[axis], lo[axis]), hi[axis])
-                g = _clearance(segments, offsets, r_f, cand[0], cand[1], cand[2])
-                if g > best:
-                    q, best = cand, g
-                    improved = True
-        if not improved:
-            step = 0.5 * step
-    return q
-
-
-@numba.njit(cache=True)
-def _retract_chain(segments, offsets, r_f, points, lo, hi, free):
-    """Retract points[1:] in place (`_retract`) except where `free`; False as soon as one
-    box holds no collision-free configuration that the pattern search finds."""
-    for n in range(1, points.shape[0]):
-        if free[n]:
-            continue
-        points[n] = _retract(segments, offsets, r_f, points[n], lo[n], hi[n], 30)
-        if _clearance(segments, offsets, r_f, points[n, 0], points[n, 1], points[n, 2]) <= 0:
-            return False
-    return True
-
-
-def _confirm_chain(geom: _Geometry, chain: tuple, *, rounds: int = 1) -> EscapePath | None:
-    """Confirm a chain of boxes as an escape: each point is moved, within its box, to where
-    the fingers are farthest from the object; a segment that fails the exact check gets a
-    midpoint, moved likewise within the two boxes' hull, up to `rounds` times."""
-    points, lo, hi = (np.array(a, dtype=np.float64) for a in chain[:3])
-    g = geom
-    # a certainly-free box's centre is free; stop at the first box where none is found
-    if not _retract_chain(g.segments, g.offsets, g.finger_radius_mm, points, lo, hi, chain[3]):
-        return None
-    for _ in range(rounds):
-        escape = _confirm(geom, points)
-        if escape is not None:
-            return escape
-        bad = [n for n in range(len(points) - 1) if _confirm(geom, points[n : n + 2]) is None]
-        if not bad or len(points) > 50_000:
-            return None
-        for n in reversed(bad):
-            blo, bhi = np.minimum(lo[n], lo[n + 1]), np.maximum(hi[n], hi[n + 1])
-            mid = _retract(
-                g.segments, g.offsets, g.finger_radius_mm,
-                0.5 * (points[n] + points[n + 1]), blo, bhi, 30,
+def _exact_escape(
+    part: _Partition, q: np.ndarray, search: _Search, *, attempts: int, cap: int
+) -> EscapePath | None:
+    """An exact escape through the chain of `search` (`escape.exact_chain`); the boxes where
+    it fails are left out (taken as walls for this search only) and the non-wall search is
+    run again for another chain, up to `attempts` chains."""
+    g = part.geom
+    saved = []
+    if attempts > 1:  # chains through the fewest uncertain boxes
+        search = part.search(part.owner(q)[None, :], connect26=True, cap=cap, weighted=True)
+    try:
+        for attempt in range(attempts):
+            points, lo, hi, free, owner = _path_to(part, search, q)
+            keys = [None if o < 0 else tuple(search.boxes[o, :4]) for o in owner]
+            escape, failed = exact_chain(
+                g.segments, g.offsets, g.finger_radius_mm, g.reach_mm, points, lo, hi, free,
+                owner, keys=keys, found=part.found if attempts > 1 else None,
+                every_box=attempts > 1,
             )  # fmt: skip
-            points = np.insert(points, n + 1, mid, axis=0)
-            lo = np.insert(lo, n + 1, blo, axis=0)
-            hi = np.insert(hi, n + 1, bhi, axis=0)
-    return _confirm(geom, points)
-
-
-def _confirm(geom: _Geometry, path: np.ndarray) -> EscapePath | None:
-    ok, gap, where = _check_path(
-        geom.segments, geom.offsets, geom.reach_mm, geom.finger_radius_mm, path
-    )
-    if not ok:
+            if escape is not None:
+                return escape
+            if attempt + 1 == attempts or not len(failed):
+                return None
+            saved.append(part.exclude(search.boxes[failed, :4]))
+            search = part.search(part.owner(q)[None, :], connect26=True, cap=cap, weighted=True)
+            if search.outcome != _REACHED_FAR:
+                return None
         return None
-    where = np.array(where, dtype=np.float64)
-    where[2] %= 2 * np.pi
-    return EscapePath(path, float(gap), where)
+    finally:
+        for slots, old in reversed(saved):
+            part.restore(slots, old)
 
 
 def exact_clearance(polygon: Polygon, formation: Formation, q: np.ndarray) -> np.ndarray:
@@ -979,7 +904,7 @@ def exact_clearance(polygon: Polygon, formation: Formation, q: np.ndarray) -> np
     q = np.asarray(q, dtype=np.float64)
     flat = q.reshape(-1, 3)
     out = np.array(
-        [_clearance(geom.segments, geom.offsets, geom.finger_radius_mm, *row) for row in flat]
+        [clearance(geom.segments, geom.offsets, geom.finger_radius_mm, *row) for row in flat]
     )
     return out.reshape(q.shape[:-1])
 
@@ -1019,7 +944,7 @@ def certify(
     q = np.asarray(q, dtype=np.float64)
     if q.shape != (3,) or not np.all(np.isfinite(q)):
         raise CertifyError(f"configuration must be 3 finite numbers (x_mm, y_mm, θ_rad), got {q}")
-    gap = _clearance(geom.segments, geom.offsets, geom.finger_radius_mm, *q)
+    gap = clearance(geom.segments, geom.offsets, geom.finger_radius_mm, *q)
     if gap <= 0:
         raise CertifyError(
             f"configuration {q.tolist()} collides with the polygon (clearance {gap:.4f} mm); "
@@ -1037,6 +962,7 @@ def _escape_seeds(part: _Partition, q: np.ndarray) -> np.ndarray:
     lv = part.levels[part.finest]
     steps = np.vstack([np.zeros(3), np.diag([lv.cell_mm, lv.cell_mm, lv.dtheta_rad])])
     seeds: list[np.ndarray] = []
+    g = part.geom
     for step in np.vstack([steps, -steps[1:]]):
         box = part.owner(q + step)
         if any(np.array_equal(box, b) for b in seeds):
@@ -1044,7 +970,8 @@ def _escape_seeds(part: _Partition, q: np.ndarray) -> np.ndarray:
         lo, hi = part.extents(box[None, :])
         centre = 0.5 * (lo[0] + hi[0])
         centre[2] = q[2] + (centre[2] - q[2] + np.pi) % (2 * np.pi) - np.pi
-        if _confirm(part.geom, np.vstack([q, centre])) is not None:
+        segment = np.vstack([q, centre])
+        if confirm_path(g.segments, g.offsets, g.finger_radius_mm, g.reach_mm, segment):
             seeds.append(box)
     return np.array(seeds, dtype=np.int64).reshape(-1, 4)
 
@@ -1054,23 +981,29 @@ def _decide(part: _Partition, q: np.ndarray, refinement: Refinement):
     caged or escaping, or the leak runs through finest-level boxes only."""
     cap = refinement.max_boxes
     for _ in range(refinement.max_rounds):
-        walls = part.search(part.owner(q)[None, :], connect26=True, cap=cap)
+        walls = part.search(part.owner(q)[None, :], connect26=True, cap=cap, weighted=True)
         if walls.outcome == _EXHAUSTED and len(walls.boxes):
             return CAGE, _polish(part, q, walls, refinement), None
         if walls.outcome != _REACHED_FAR:
             return UNDECIDED, None, None
-        leak = _chain(walls)
-        escape = _confirm_chain(part.geom, _path_to(part, walls, q))
+        leak = walls.boxes[_chain(walls)]
+        coarse = np.any((leak[:, 4] == UNCERTAIN) & (leak[:, 0] < part.finest))
+        attempts = 1 if coarse else refinement.escape_chains
+        escape = _exact_escape(part, q, walls, attempts=attempts, cap=cap)
         if escape is not None:
             return ESCAPE, None, escape
         seeds = _escape_seeds(part, q)
         if len(seeds):
             free = part.search(seeds, connect26=False, cap=cap)
             if free.outcome == _REACHED_FAR:
-                escape = _confirm_chain(part.geom, _path_to(part, free, q))
+                escape = _exact_escape(part, q, free, attempts=1, cap=cap)
                 if escape is not None:
                     return ESCAPE, None, escape
-        if part.mark(walls.boxes[leak], reach=refinement.leak_reach) == 0:
+        if part.mark(leak, reach=refinement.leak_reach) == 0:
+            if coarse:  # the window budget is spent: the last chance is an exact path
+                escape = _exact_escape(part, q, walls, attempts=refinement.escape_chains, cap=cap)
+                if escape is not None:
+                    return ESCAPE, None, escape
             return UNDECIDED, None, None
     return UNDECIDED, None, None
 
@@ -1210,7 +1143,7 @@ def best_configuration(region: Region, *, candidates: int = 24) -> tuple[np.ndar
 def _clearances(segments, offsets, r_f, q):
     out = np.empty(q.shape[0])
     for n in range(q.shape[0]):
-        out[n] = _clearance(segments, offsets, r_f, q[n, 0], q[n, 1], q[n, 2])
+        out[n] = clearance(segments, offsets, r_f, q[n, 0], q[n, 1], q[n, 2])
     return out
 
 

@@ -76,6 +76,34 @@ def test_disk_just_outside_the_window_is_a_proven_escape(radius):
     assert 0 < cert.escape.narrowest_gap_mm < 2.0
 
 
+def polyline_samples(path: np.ndarray, reach_mm: float, step_mm: float) -> np.ndarray:
+    """Points along the polyline with no finger moving more than about step_mm between two."""
+    pieces = []
+    for a, b in itertools.pairwise(path):
+        travel = np.hypot(*(b[:2] - a[:2])) + reach_mm * abs(b[2] - a[2])
+        u = np.linspace(0, 1, max(2, int(np.ceil(travel / step_mm)) + 1))
+        pieces.append(a + u[:, None] * (b - a))
+    return np.concatenate(pieces)
+
+
+@pytest.mark.parametrize("excess_mm", [0.05, 0.1])
+def test_escape_through_a_passage_narrower_than_the_floor_box_margins_is_proven(excess_mm):
+    # the 96-gon (apothem 29.984 mm) passes between two fingers along x once
+    # w > 2 (apothem + r_f): a passage of at most excess/2 + 0.016 mm a side, far narrower
+    # than the box margins ρ of the floor level (>= 0.15 mm): no certainly-free chain exists
+    radius, width = 30.0, 2 * (30.0 + R_F) + excess_mm
+    apothem = radius * np.cos(np.pi / 96)
+    formation = rectangle(width, H, R_F)
+    cert = certify(disk(radius), formation, np.zeros(3))
+    assert cert.proof == ESCAPE
+    widest_side_gap = (width - 2 * (apothem + R_F)) / 2
+    assert 0 < cert.escape.narrowest_gap_mm <= widest_side_gap
+    path = cert.escape.configurations
+    samples = polyline_samples(path, formation.reach_mm, step_mm=cert.escape.narrowest_gap_mm)
+    assert collision_free(disk(radius), formation, samples).all()
+    assert np.hypot(*path[-1, :2]) > radius + formation.reach_mm + R_F
+
+
 def test_every_certified_wall_collides_and_every_free_box_is_free_on_the_exact_polygon():
     cert = certified(30.0, inside_window(30.0))
     lo, hi, status = cert.region.classified_boxes()
@@ -129,6 +157,7 @@ def test_colliding_start_configuration_is_refused():
         ("floor_cell_mm", 0.0, "floor_cell_mm must be > 0"),
         ("max_boxes", 10, "max_boxes must be >= 1000"),
         ("max_rounds", 0, "max_rounds must be an integer >= 1"),
+        ("escape_chains", 0, "escape_chains must be an integer >= 1"),
     ],
 )
 def test_bad_refinement_is_refused_with_the_range(field, value, match):

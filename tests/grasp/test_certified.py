@@ -4,6 +4,7 @@ a rejection carries the proof that was found."""
 from __future__ import annotations
 
 import functools
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -113,9 +114,6 @@ def test_object_motions_within_the_certified_margins_stay_collision_free(name):
 
 
 RECORDINGS = sorted(Path(__file__).parents[2].joinpath("recordings").glob("*.mcap"))
-# leaks of these two run through passages narrower than the floor's box margins (the known
-# escape from box has gaps of 0.01–0.06 mm): no proof is found at 0.167 mm / 0.31°
-UNDECIDED_TODAY = {"box", "concave_u"}
 
 
 @pytest.fixture(scope="module")
@@ -128,15 +126,7 @@ def recorded_plans():
     return plans
 
 
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(p.stem, marks=pytest.mark.xfail(strict=True, reason="undecided at the floor"))
-        if p.stem in UNDECIDED_TODAY
-        else p.stem
-        for p in RECORDINGS
-    ],
-)
+@pytest.mark.parametrize("name", [p.stem for p in RECORDINGS])
 def test_each_recording_is_planned_or_rejected_with_a_proof_never_undecided(recorded_plans, name):
     plan = recorded_plans[name]
     content = check_plan(plan.to_json(), source=name)
@@ -147,6 +137,26 @@ def test_each_recording_is_planned_or_rejected_with_a_proof_never_undecided(reco
     # rejected: not cageable on the coarse maps, or every candidate disproved
     assert content["proof"] != UNDECIDED, plan.reason
     assert plan.reason.startswith("not safely cageable") or content["proof"] == ESCAPE
+    for c in plan.candidates or []:
+        escape = c.certificate.escape
+        if escape is None:
+            continue
+        # the proof is a path: free on the exact polygon (shapely), densely, and it gets out
+        formation = plan.maps.formation(c.width_index)
+        path = escape.configurations
+        samples = np.concatenate([
+            a + np.linspace(0, 1, 2 + int(
+                (np.hypot(*(b[:2] - a[:2])) + formation.reach_mm * abs(b[2] - a[2]))
+                / max(escape.narrowest_gap_mm, 1e-3)
+            ))[:, None] * (b - a)
+            for a, b in itertools.pairwise(path)
+        ])  # fmt: skip
+        assert collision_free(plan.maps.local_polygon, formation, samples).all(), name
+        local = plan.maps.local_polygon
+        centre = np.array(local.geometry.centroid.coords[0])
+        radius = np.max(np.hypot(*(local.vertices_mm - centre).T))
+        far = radius + formation.reach_mm + formation.finger_radius_mm  # no finger can touch
+        assert np.hypot(*(path[-1, :2] - centre)) > far
 
 
 def test_planned_recordings_have_no_ompl_escape_and_stay_free_within_their_margins(
