@@ -178,6 +178,41 @@ CASES = {
         "cspace --polygon {i}/square.json --out {o}/m.npz --width-range 80,10",
         "width",
     ),
+    "cspace-self-crossing": ("cspace --polygon {i}/crossing.json --out {o}/m.npz", "cross"),
+    "cspace-bool-coordinates": ("cspace --polygon {i}/bools.json --out {o}/m.npz", "numbers"),
+    "cspace-grid-memory": (
+        "cspace --polygon {i}/square.json --out {o}/m.npz --grid 5000,5000,5000",
+        "grid 5000 × 5000 × 5000 boxes needs about",
+    ),
+    "cspace-width-step-memory": (
+        "cspace --polygon {i}/square.json --out {o}/m.npz --width-step 0.0001",
+        r"width_step_mm = 0\.0001.*needs about",
+    ),
+    "cspace-width-step-negative": (
+        "cspace --polygon {i}/square.json --out {o}/m.npz --width-step=-2",
+        "width_step_mm",
+    ),
+    "cspace-fixed-distance-nan": (
+        "cspace --polygon {i}/square.json --out {o}/m.npz --fixed-distance nan",
+        "fixed_distance_mm",
+    ),
+    "cspace-finger-radius-negative": (
+        "cspace --polygon {i}/square.json --out {o}/m.npz --finger-radius=-1",
+        "finger_radius_mm",
+    ),
+    "cspace-extent-coarse": (
+        "cspace --polygon {i}/disk.json --out {o}/m.npz --extent 1e9",
+        "box side .* is not smaller than the formation",
+    ),
+    "cspace-options-json": (
+        "cspace --polygon {i}/square.json --out {o}/m.npz --options {{broken",
+        "--options",
+    ),
+    "cspace-options-unknown-key": (
+        'cspace --polygon {i}/square.json --out {o}/m.npz --options {{"plan":{{"widht_mm":1}}}}',
+        "widht_mm",
+    ),
+    "cspace-out-is-folder": ("cspace --polygon {i}/square.json --out {o}", "is a folder"),
     "capture-height-nan": (
         "capture simulate --polygon {i}/square.json --out {o}/c.mcap --height nan",
         "height_mm = nan",
