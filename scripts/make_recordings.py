@@ -3,11 +3,14 @@
     .venv/bin/python scripts/make_recordings.py [--mpeg7 ../shared/data/mpeg7] [--out recordings]
 
 Each capture: an extruded polygon scaled to a background circle of 75 mm, placed near
-x = 300 mm, y = 0 on the plate in front of the arm, two frames at 20 Hz seen by the simulated
+x = 300 mm, y = 0 on the plate in front of the arm, 20 frames at 20 Hz seen by the simulated
 SR4000 0.8 m above (target (300, 0, 0)), ROS 2 MCAP with the ground truth in the metadata, made
-by the pipeline's own verb `cagepipe capture simulate`. Outlines: the section V demo outlines
-(`cagepipe.shapes.demo`), two random stars, and two MPEG-7 silhouettes imported as the study
-imports them (`cagepipe.shapes.mpeg7`). Seeds are fixed: the same command gives the same files.
+by the pipeline's own verb `cagepipe capture simulate --images-only`: the driver's distance,
+intensity and confidence images with camera info and tf, no point cloud (the reader rebuilds
+it from the distance image), zstd level 19 chunks, so that nine recordings of 20 frames stay
+under 10 MB. Outlines: the section V demo outlines (`cagepipe.shapes.demo`), two random stars,
+and two MPEG-7 silhouettes imported as the study imports them (`cagepipe.shapes.mpeg7`). Seeds
+are fixed: the same command gives the same files.
 """
 
 from __future__ import annotations
@@ -25,6 +28,9 @@ from cagepipe.shapes.mpeg7 import read_silhouette, silhouette_polygon
 
 DIAMETER_MM = 75.0
 MPEG7 = {"mpeg7_apple": "apple-1.gif", "mpeg7_hammer": "hammer-1.gif"}
+# turned half a turn: at 0.37 k rad the hammer's head, where it is caged, lies 337 mm out, past
+# the Katana's reach at grasp height; turned, the head faces the arm (x ≈ 280 mm)
+TURNED = {"mpeg7_hammer"}
 
 
 def _star(seed: int, n: int = 9) -> np.ndarray:
@@ -43,22 +49,29 @@ def shapes(mpeg7: Path) -> dict[str, tuple[np.ndarray, float]]:
     return out
 
 
+def placement(k: int, name: str) -> tuple[float, float, float]:
+    """(x mm, y mm, θ rad) of the k-th recorded object on the table."""
+    theta = 0.37 * k - (np.pi if name in TURNED else 0.0)
+    return 300.0 + 8.0 * np.sin(k), 10.0 * np.cos(1.7 * k), theta
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mpeg7", default="../shared/data/mpeg7", type=Path)
     parser.add_argument("--out", default="recordings", type=Path)
-    parser.add_argument("--frames", type=int, default=2)
+    parser.add_argument("--frames", type=int, default=20)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         for k, (name, (outline, height)) in enumerate(shapes(args.mpeg7).items()):
             polygon = Path(tmp) / f"{name}.json"
             write_json(polygon, {"vertices": np.asarray(outline).tolist()})
-            pose = (300.0 + 8.0 * np.sin(k), 10.0 * np.cos(1.7 * k), 0.37 * k)
+            pose = placement(k, name)
             path = args.out / f"{name}.mcap"
             argv = ["capture", "simulate", "--polygon", str(polygon), "--out", str(path)]
             argv += ["--pose", ",".join(repr(float(v)) for v in pose), "--height", str(height)]
             argv += ["--camera-target", "300,0,0", "--frames", str(args.frames)]
             argv += ["--seed", str(100 + k), "--name", name]
+            argv += ["--images-only", "--zstd-level", "19"]
             status = cagepipe(argv)
             if status:
                 raise SystemExit(status)

@@ -166,10 +166,63 @@ def test_a_file_that_is_not_a_bag_is_one_clear_error(tmp_path):
 
 def test_configurable_topic_and_missing_topic_lists_the_topics(tmp_path, capture):
     path = tmp_path / "c.mcap"
-    write_capture(path, capture, topics=Topics(pointcloud="/sr/points"))
-    assert len(read_capture(path, topics=Topics(pointcloud="/sr/points")).frames) == 2
+    topics = Topics(pointcloud="/sr/points", distance="/sr/distance")
+    write_capture(path, capture, topics=topics)
+    assert len(read_capture(path, topics=topics).frames) == 2
     with pytest.raises(CaptureError, match=r"no topic /swissranger/pointcloud2_raw.*/sr/points"):
         read_capture(path)
+
+
+@pytest.mark.parametrize(
+    "suffix, encoding", [(".mcap", "ros2"), (".mcap", "foxglove"), (".bag", "")]
+)
+def test_without_the_cloud_the_reader_rebuilds_it_from_the_distance_image(
+    tmp_path, capture, suffix, encoding
+):
+    path = tmp_path / f"c_{encoding}{suffix}"
+    write_capture(path, capture, encoding=encoding or "ros2", cloud=False)
+    back = read_capture(path)
+    assert [f.t_ns for f in back.frames] == [f.t_ns for f in capture.frames]
+    for seen, made in zip(back.frames, capture.frames, strict=True):
+        valid = np.isfinite(made.xyz_mm[..., 0])
+        np.testing.assert_array_equal(np.isfinite(seen.xyz_mm[..., 0]), valid)
+        assert 0 < valid.sum() < valid.size  # the dark plate corners are NaN
+        # the range survives to its 2^-12 m step; the direction is the pixel's own ray
+        r_seen = np.linalg.norm(seen.xyz_mm[valid], axis=-1)
+        r_made = np.linalg.norm(made.xyz_mm[valid], axis=-1)
+        np.testing.assert_allclose(r_seen, r_made, atol=0.13)
+        rays = capture.camera.rays()[valid]
+        unit = rays / np.linalg.norm(rays, axis=-1, keepdims=True)
+        np.testing.assert_allclose(seen.xyz_mm[valid] / r_seen[:, None], unit, atol=1e-6)
+        np.testing.assert_allclose(seen.confidence, made.confidence, atol=1 / 65535)
+        np.testing.assert_allclose(seen.intensity, made.intensity, atol=1e-4)
+    np.testing.assert_allclose(back.T_base_camera, capture.T_base_camera, atol=1e-9)
+    assert back.camera_frame == "swissranger"
+
+
+def test_the_rebuilt_cloud_drops_the_points_the_confidence_image_rejects(tmp_path, capture):
+    """A real driver's distance image holds a value at every pixel; the threshold is applied
+    to the confidence image, not read from NaNs in the distance."""
+    frame = capture.frames[0]
+    rays = capture.camera.rays()
+    filled = np.where(np.isfinite(frame.xyz_mm), frame.xyz_mm, 900.0 * rays)
+    low = np.zeros_like(frame.confidence, dtype=bool)
+    low[60:70, 80:90] = True
+    confidence = np.where(low, np.float32(0.2), np.maximum(frame.confidence, np.float32(0.3)))
+    dense = type(frame)(frame.t_ns, filled.astype(np.float32), frame.intensity, confidence)
+    path = tmp_path / "dense.mcap"
+    write_capture(path, type(capture)((dense,), capture.camera, capture.T_base_camera), cloud=False)
+    seen = read_capture(path).frames[0]
+    np.testing.assert_array_equal(np.isnan(seen.xyz_mm[..., 2]), low)
+
+
+def test_a_file_without_cloud_or_distance_image_names_both_topics(tmp_path, capture):
+    path = tmp_path / "c.mcap"
+    write_capture(path, capture, topics=Topics(distance="/sr/distance"), cloud=False)
+    with pytest.raises(CaptureError, match=r"no topic /swissranger/pointcloud2_raw \(nor a dis"):
+        read_capture(path)
+    with pytest.raises(CaptureError, match=r"zstd level 30 is out of range; valid: 1\.\.22"):
+        write_capture(tmp_path / "z.mcap", capture, zstd_level=30)
 
 
 def test_truncated_or_corrupt_file_is_one_clear_error(tmp_path, capture):
@@ -248,14 +301,16 @@ def test_committed_recordings_read_with_their_own_message_definitions_and_truth(
     from rosbags.highlevel import AnyReader
 
     files = sorted(Path("recordings").glob("*.mcap"))
-    assert len(files) >= 9 and sum(f.stat().st_size for f in files) < 10e6
+    assert len(files) == 9 and sum(f.stat().st_size for f in files) < 10e6
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         with AnyReader(files[:1], default_typestore=get_typestore(Stores.EMPTY)) as bag:
             decoded = {c.topic: bag.deserialize(raw, c.msgtype) for c, _, raw in bag.messages()}
-    assert decoded["/swissranger/pointcloud2_raw"].width == 176
+    assert "/swissranger/pointcloud2_raw" not in decoded  # images only: the reader rebuilds it
+    assert decoded["/swissranger/distance/image_raw"].encoding == "32FC1"
     assert decoded["/swissranger/camera_info"].k[0] == pytest.approx(220.0, abs=0.1)
     for f in files:
         cap = read_capture(f)
+        assert len(cap.frames) >= 20
         assert cap.truth is not None and cap.truth.name == f.stem
         assert cap.T_base_camera[2, 3] == pytest.approx(800.0)

@@ -25,7 +25,13 @@ def run_capture(args: argparse.Namespace) -> int:
         rate_hz=args.rate,
         name=args.name or args.out.rsplit("/", 1)[-1].removesuffix(".mcap"),
     )
-    mcap_io.write_capture(args.out, capture, encoding=args.encoding)
+    mcap_io.write_capture(
+        args.out,
+        capture,
+        encoding=args.encoding,
+        cloud=not args.images_only,
+        zstd_level=args.zstd_level,
+    )
     return 0
 
 
@@ -76,6 +82,19 @@ def _add_capture(sub: argparse._SubParsersAction) -> None:
         choices=mcap_io.ENCODINGS,
         default="ros2",
         help="message encoding (default ros2)",
+    )
+    sim.add_argument(
+        "--images-only",
+        action="store_true",
+        help="write the driver's images, camera info and tf but no point cloud (a third of "
+        "the size; the reader rebuilds the cloud from the distance image)",
+    )
+    sim.add_argument(
+        "--zstd-level",
+        type=int,
+        default=None,
+        metavar="N",
+        help="zstd level of the MCAP chunks, 1..22 (default: the mcap library's, 3)",
     )
     sim.add_argument("--name", default="", help="shape name stored with the ground truth")
     sim.add_argument("--out", required=True, metavar="C.mcap", help="C.mcap, or C.bag for ROS 1")

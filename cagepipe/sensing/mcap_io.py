@@ -17,9 +17,12 @@ import json
 import struct
 from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 
+import mcap.writer
 import numpy as np
 import yaml
+import zstandard
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
@@ -31,13 +34,19 @@ from zstandard import ZstdError
 from cagepipe.errors import CaptureError, InputFileError
 from cagepipe.files import atomic_path, read_text
 from cagepipe.sensing import rosbag1
-from cagepipe.sensing.sr4000 import CameraModel, Capture, Frame, GroundTruth
+from cagepipe.sensing.sr4000 import CONFIDENCE_MIN, CameraModel, Capture, Frame, GroundTruth
 
 ENCODINGS = ("ros2", "ros1", "foxglove")
 GROUND_TRUTH_METADATA = "cagepipe/ground_truth"
 _FLOAT32 = 7  # sensor_msgs/PointField.FLOAT32 and foxglove.PackedElementField.FLOAT32
 _CLOUD_FIELDS = ("x", "y", "z", "intensity", "confidence")
+_CHUNK_BYTES = 8 << 20  # MCAP chunk size: a 20-frame image recording is one chunk
+ZSTD_LEVELS = (1, 22)
 _CLOUD_TYPES = {"sensor_msgs/msg/PointCloud2", "sensor_msgs/PointCloud2", "foxglove.PointCloud"}
+_IMAGE_TYPES = {"sensor_msgs/msg/Image", "sensor_msgs/Image", "foxglove.RawImage"}
+# the driver's image encodings, with the scale of a pixel value to metres / amplitude / 0..1
+_IMAGE_SCALE = {"distance": ("32FC1", 1.0), "intensity": ("mono16", 1e-4)}
+_IMAGE_SCALE["confidence"] = ("mono16", 1.0 / 65535.0)
 
 
 @dataclass(frozen=True)
@@ -136,8 +145,11 @@ def _images(frame: Frame) -> dict[str, tuple[str, int, bytes]]:
     }
 
 
-def _ros_messages(capture: Capture, ros: int) -> list[tuple[str, str, int, dict]]:
-    """(kind, topic key, log time ns, message as nested dicts) in time order."""
+def _ros_messages(
+    capture: Capture, ros: int, cloud: bool = True
+) -> list[tuple[str, str, int, dict]]:
+    """(kind, topic key, log time ns, message as nested dicts) in time order; without the
+    point clouds when `cloud` is False."""
     cam = capture.camera
     frame_id = capture.camera_frame
 
@@ -196,7 +208,7 @@ def _ros_messages(capture: Capture, ros: int) -> list[tuple[str, str, int, dict]
                 },
             )
         )
-        out.append(
+        out += [
             (
                 "cloud",
                 "pointcloud",
@@ -213,7 +225,7 @@ def _ros_messages(capture: Capture, ros: int) -> list[tuple[str, str, int, dict]
                     "is_dense": False,
                 },
             )
-        )
+        ][: int(cloud)]
         for kind, (encoding, step, data) in _images(frame).items():
             image = {
                 "header": hdr,
@@ -244,12 +256,12 @@ def _ground_truth_metadata(truth: GroundTruth) -> dict[str, str]:
     }
 
 
-def _write_ros2(stream, capture: Capture, topics: Topics) -> None:
+def _write_ros2(stream, capture: Capture, topics: Topics, cloud: bool) -> None:
     from mcap_ros2.writer import Writer
 
-    writer = Writer(stream)
+    writer = Writer(stream, chunk_size=_CHUNK_BYTES)
     schemas = {kind: writer.register_msgdef(*defn) for kind, defn in _msgdefs(2).items()}
-    for kind, key, t_ns, msg in _ros_messages(capture, 2):
+    for kind, key, t_ns, msg in _ros_messages(capture, 2, cloud):
         writer.write_message(
             getattr(topics, key), schemas[kind], msg, log_time=t_ns, publish_time=t_ns
         )
@@ -278,20 +290,20 @@ def _ros1_build(classes: dict, typename: str, value: dict):
     return cls(**kwargs)
 
 
-def _write_ros1(stream, capture: Capture, topics: Topics) -> None:
+def _write_ros1(stream, capture: Capture, topics: Topics, cloud: bool) -> None:
     from mcap_ros1._vendor.genpy.dynamic import generate_dynamic
     from mcap_ros1.writer import Writer
 
     defs = _msgdefs(1)
     classes = {kind: generate_dynamic(*defn) for kind, defn in defs.items()}
-    writer = Writer(stream)
-    for kind, key, t_ns, msg in _ros_messages(capture, 1):
+    writer = Writer(stream, chunk_size=_CHUNK_BYTES)
+    for kind, key, t_ns, msg in _ros_messages(capture, 1, cloud):
         message = _ros1_build(classes[kind], defs[kind][0], msg)
         writer.write_message(getattr(topics, key), message, log_time=t_ns, publish_time=t_ns)
     _finish(writer, capture)
 
 
-def _write_foxglove(stream, capture: Capture, topics: Topics) -> None:
+def _write_foxglove(stream, capture: Capture, topics: Topics, cloud: bool) -> None:
     from foxglove_schemas_protobuf.CameraCalibration_pb2 import CameraCalibration
     from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
     from foxglove_schemas_protobuf.PackedElementField_pb2 import PackedElementField
@@ -305,7 +317,7 @@ def _write_foxglove(stream, capture: Capture, topics: Topics) -> None:
         ts.FromNanoseconds(int(t_ns))
         return ts
 
-    writer = Writer(stream)
+    writer = Writer(stream, chunk_size=_CHUNK_BYTES)
     fid = capture.camera_frame
     if capture.T_base_camera is not None:
         q = _quaternion_xyzw(capture.T_base_camera)
@@ -335,13 +347,14 @@ def _write_foxglove(stream, capture: Capture, topics: Topics) -> None:
             P=np.c_[cam.K, np.zeros(3)].ravel().tolist(),
         )
         writer.write_message(topics.camera_info, info, log_time=t, publish_time=t)
-        cloud = PointCloud(
-            timestamp=stamp(t), frame_id=fid, point_stride=20, data=_cloud_bytes(frame)
-        )
-        cloud.pose.orientation.w = 1.0
-        for i, name in enumerate(_CLOUD_FIELDS):
-            cloud.fields.append(PackedElementField(name=name, offset=4 * i, type=_FLOAT32))
-        writer.write_message(topics.pointcloud, cloud, log_time=t, publish_time=t)
+        if cloud:
+            points = PointCloud(
+                timestamp=stamp(t), frame_id=fid, point_stride=20, data=_cloud_bytes(frame)
+            )
+            points.pose.orientation.w = 1.0
+            for i, name in enumerate(_CLOUD_FIELDS):
+                points.fields.append(PackedElementField(name=name, offset=4 * i, type=_FLOAT32))
+            writer.write_message(topics.pointcloud, points, log_time=t, publish_time=t)
         for kind, (encoding, step, data) in _images(frame).items():
             image = RawImage(
                 timestamp=stamp(t),
@@ -362,8 +375,33 @@ def _finish(writer, capture: Capture) -> None:
     writer.finish()
 
 
+@contextlib.contextmanager
+def _zstd_level(level: int | None):
+    """Compress MCAP chunks at zstd `level` (None: the mcap library's default, 3).
+
+    mcap (1.6) calls `zstandard.compress(chunk)` with no level option, so the module it calls
+    is swapped for the duration of one write.
+    """
+    if level is None:
+        yield
+        return
+    saved = mcap.writer.zstandard
+    compressor = zstandard.ZstdCompressor(level=level)
+    mcap.writer.zstandard = SimpleNamespace(compress=compressor.compress)
+    try:
+        yield
+    finally:
+        mcap.writer.zstandard = saved
+
+
 def write_capture(
-    path: str | Path, capture: Capture, *, encoding: str = "ros2", topics: Topics | None = None
+    path: str | Path,
+    capture: Capture,
+    *,
+    encoding: str = "ros2",
+    topics: Topics | None = None,
+    cloud: bool = True,
+    zstd_level: int | None = None,
 ) -> None:
     """Write `capture` as an MCAP file (zstd-compressed chunks), or as a ROS 1 bag when `path`
     ends in `.bag` (ground truth is not kept there: a bag has no metadata records), atomically.
@@ -374,20 +412,30 @@ def write_capture(
         ROS 2 cdr, ROS 1 ros1msg, or foxglove protobuf messages (MCAP only).
     topics : Topics, optional
         Topic names (default: the driver's).
+    cloud : bool
+        Write the point-cloud topic (default). Without it the file holds the driver's images,
+        camera info and transform, from which `read_capture` rebuilds the cloud: about a third
+        of the size, but each point lies on its pixel's ray (only the range error survives).
+    zstd_level : int, optional
+        zstd level of the MCAP chunks, 1..22 (default: the mcap library's, 3); 19 makes a
+        20-frame image recording about a fifth smaller, at about 1 s per recording.
     """
     writers = {"ros2": _write_ros2, "ros1": _write_ros1, "foxglove": _write_foxglove}
     if encoding not in writers:
         raise CaptureError(f"unknown encoding {encoding!r}; valid: {', '.join(ENCODINGS)}")
     if not capture.frames:
         raise CaptureError(f"{path}: a capture needs at least one frame")
+    lo, hi = ZSTD_LEVELS
+    if zstd_level is not None and not lo <= zstd_level <= hi:
+        raise CaptureError(f"zstd level {zstd_level} is out of range; valid: {lo}..{hi}")
     topics = topics or Topics()
     if Path(path).suffix == ".bag":
-        messages = _ros_messages(capture, 1)
+        messages = _ros_messages(capture, 1, cloud)
         named = [(k, getattr(topics, key), t, m) for k, key, t, m in messages]
         rosbag1.write_bag(path, rosbag1.capture_messages(named))
         return
-    with atomic_path(path) as tmp, open(tmp, "wb") as stream:
-        writers[encoding](stream, capture, topics)
+    with atomic_path(path) as tmp, open(tmp, "wb") as stream, _zstd_level(zstd_level):
+        writers[encoding](stream, capture, topics, cloud)
 
 
 # ---------------------------------------------------------------- reading
@@ -450,6 +498,49 @@ def _frame_from_message(path: Path, topic: str, msg, t_ns: int, camera: CameraMo
     return Frame(int(t_ns), xyz_mm, cloud[..., 3].copy(), cloud[..., 4].copy())
 
 
+def _image_array(path: Path, topic: str, kind: str, msg, camera: CameraModel) -> np.ndarray:
+    """(H, W) float32 of a driver image in metres (distance), amplitude or 0..1 (confidence)."""
+    encoding, scale = _IMAGE_SCALE[kind]
+    h, w = camera.height_px, camera.width_px
+    dtype = np.dtype("<f4" if encoding == "32FC1" else "<u2")
+    if getattr(msg, "is_bigendian", 0):
+        dtype = dtype.newbyteorder(">")
+    if msg.encoding != encoding or (msg.height, msg.width) != (h, w):
+        raise CaptureError(
+            f"{path}: topic {topic}: {msg.encoding} image of {msg.width} × {msg.height}; "
+            f"expected {encoding} of {w} × {h} (the camera info's size)"
+        )
+    if msg.step < w * dtype.itemsize or len(msg.data) < msg.step * h:
+        raise CaptureError(
+            f"{path}: topic {topic}: {len(msg.data)} bytes with a row step of {msg.step}; "
+            f"a {w} × {h} {encoding} image needs at least {w * dtype.itemsize * h}"
+        )
+    rows = np.frombuffer(bytes(msg.data), dtype=np.uint8, count=msg.step * h)
+    rows = rows.reshape(h, msg.step)[:, : w * dtype.itemsize].copy()
+    return (rows.view(dtype).astype(np.float64) * scale).astype(np.float32)
+
+
+def _frame_from_images(
+    path: Path, topics: Topics, images: dict, t_ns: int, camera: CameraModel
+) -> Frame:
+    """The organised cloud the driver computes from its distance image: each point at its
+    radial distance along the pixel's unit ray, NaN where the confidence is below
+    `CONFIDENCE_MIN` (and where the distance is not a positive number)."""
+    topic = {"distance": topics.distance, "intensity": topics.intensity}
+    topic["confidence"] = topics.confidence
+    arrays = {k: _image_array(path, topic[k], k, m, camera) for k, m in images.items()}
+    h, w = camera.height_px, camera.width_px
+    distance_mm = arrays["distance"].astype(np.float64) * 1000.0
+    confidence = arrays.get("confidence", np.ones((h, w), np.float32))
+    intensity = arrays.get("intensity", np.full((h, w), np.nan, np.float32))
+    rays = camera.rays()
+    unit = rays / np.linalg.norm(rays, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore"):
+        valid = (confidence >= CONFIDENCE_MIN) & (distance_mm > 0.0)
+    xyz_mm = np.where(valid[..., None], unit * distance_mm[..., None], np.nan)
+    return Frame(int(t_ns), xyz_mm.astype(np.float32), intensity, confidence)
+
+
 def _transform(msg) -> tuple[str, str, np.ndarray]:
     """(parent, child, T_parent_child mm) of a TransformStamped or foxglove.FrameTransform."""
     if hasattr(msg, "parent_frame_id"):
@@ -487,7 +578,10 @@ def read_capture(
     """Read an SR4000 capture from an MCAP file, a rosbag2 directory holding one, or a ROS 1
     `.bag` (as `rosbag record` of the ROS 1 `swissranger_camera` driver writes it).
 
-    Reads ROS 2 (cdr), ROS 1 (ros1msg) and foxglove protobuf encodings. The camera transform
+    Reads ROS 2 (cdr), ROS 1 (ros1msg) and foxglove protobuf encodings. Without the point-cloud
+    topic, the cloud is rebuilt from the driver's distance image (`32FC1`, m) and camera info:
+    each point at its distance along the pixel's unit ray, NaN where the confidence image is
+    below `sr4000.CONFIDENCE_MIN`. The camera transform
     is the calibration file's when one is given (`read_calibration`), else the `/tf_static`
     transform whose child is the cloud's frame (None when absent); the camera model is the
     camera info's (the SR4000 default when absent).
@@ -495,39 +589,59 @@ def read_capture(
     Raises
     ------
     CaptureError
-        Truncated or corrupt file, missing point-cloud topic (the message lists the topics
-        that exist), a cloud layout without float32 x, y, z, or no frame at all.
+        Truncated or corrupt file, neither a point-cloud topic nor a distance image (the
+        message lists the topics that exist), a cloud layout without float32 x, y, z, an
+        image of another encoding or size, or no frame at all.
     """
     topics = topics or Topics()
     path = Path(path)
-    wanted = [topics.pointcloud, topics.camera_info, topics.tf]
+    images = {topics.distance: "distance", topics.intensity: "intensity"}
+    images[topics.confidence] = "confidence"
+    wanted = [topics.pointcloud, topics.camera_info, topics.tf, *images]
     if path.suffix == ".bag":
         available, records = rosbag1.read_bag(path, wanted)
         metadata: dict[str, dict[str, str]] = {}
     else:
         path = _mcap_file(path)
         available, records, metadata = _read_mcap(path, wanted)
-    if topics.pointcloud not in available:
+    from_images = topics.pointcloud not in available and topics.distance in available
+    source = topics.distance if from_images else topics.pointcloud
+    if source not in available:
         listing = ", ".join(f"{t} ({s})" for t, s in sorted(available.items())) or "none"
-        raise CaptureError(f"{path}: no topic {topics.pointcloud}; topics in the file: {listing}")
-    if available[topics.pointcloud] not in _CLOUD_TYPES:
         raise CaptureError(
-            f"{path}: topic {topics.pointcloud} holds {available[topics.pointcloud]}, "
-            f"expected one of {', '.join(sorted(_CLOUD_TYPES))}"
+            f"{path}: no topic {topics.pointcloud} (nor a distance image {topics.distance}); "
+            f"topics in the file: {listing}"
+        )
+    valid_types = _IMAGE_TYPES if from_images else _CLOUD_TYPES
+    if available[source] not in valid_types:
+        raise CaptureError(
+            f"{path}: topic {source} holds {available[source]}, "
+            f"expected one of {', '.join(sorted(valid_types))}"
         )
     camera, transforms, clouds = CameraModel(), [], []
+    by_time: dict[int, dict[str, object]] = {}
     for topic, t_ns, msg in records:
         if topic == topics.tf:
             transforms += [_transform(t) for t in getattr(msg, "transforms", [msg])]
         elif topic == topics.camera_info:
             K = np.asarray(msg.k if hasattr(msg, "k") else msg.K).reshape(3, 3)
             camera = CameraModel.from_K(K, msg.width, msg.height)
-        else:
+        elif topic == topics.pointcloud:
             clouds.append((t_ns, msg))
+        elif from_images and available[topic] in _IMAGE_TYPES:
+            by_time.setdefault(int(t_ns), {})[images[topic]] = msg
+    if from_images:
+        clouds = [(t, m) for t, m in sorted(by_time.items()) if "distance" in m]
     if not clouds:
-        raise CaptureError(f"{path}: topic {topics.pointcloud} holds no messages")
-    frames = tuple(_frame_from_message(path, topics.pointcloud, m, t, camera) for t, m in clouds)
-    cloud_frame = _cloud_frame_id(clouds[0][1])
+        raise CaptureError(f"{path}: topic {source} holds no messages")
+    if from_images:
+        frames = tuple(_frame_from_images(path, topics, m, t, camera) for t, m in clouds)
+        cloud_frame = _frame_id(clouds[0][1]["distance"])
+    else:
+        frames = tuple(
+            _frame_from_message(path, topics.pointcloud, m, t, camera) for t, m in clouds
+        )
+        cloud_frame = _frame_id(clouds[0][1])
     T, base = None, "base_link"
     for parent, child, T_pc in transforms:
         if child == cloud_frame:
@@ -593,8 +707,9 @@ def _read_mcap(path: Path, topics: list[str]):
     return available, records, metadata
 
 
-def _cloud_frame_id(msg) -> str:
-    fid = msg.frame_id if hasattr(msg, "point_stride") else msg.header.frame_id
+def _frame_id(msg) -> str:
+    """The frame id of a ROS message (its header's) or a foxglove message."""
+    fid = msg.header.frame_id if hasattr(msg, "header") else msg.frame_id
     return fid.lstrip("/")
 
 

@@ -26,6 +26,7 @@ from cagepipe.limits import check_memory
 BASE_FRAME = "base_link"
 CAMERA_FRAME = "swissranger"
 RANGE_STEP_MM = 1000.0 / 4096.0  # coordinates are digitised to 2^-12 m (SR4000: 14 bit over 5 m)
+CONFIDENCE_MIN = 0.25  # the driver's threshold: points of lower confidence (0..1) are NaN
 _LEVEL_STEP = 1.0 / 256.0  # amplitude and confidence are digitised to 2^-8
 _SUBSAMPLES = 4  # rays per pixel side when rendering (mixed pixels come from their spread)
 
@@ -118,7 +119,7 @@ class NoiseModel:
     depth_bias_mm: float = 10.0
     depth_sigma_mm: float = 4.0
     lateral_sigma_mm: float = 3.5
-    confidence_min: float = 0.25
+    confidence_min: float = CONFIDENCE_MIN
     scale: float = 1.0
 
 
