@@ -28,11 +28,11 @@ then outermost first:
 1. the 26-connected component of non-wall boxes (a continuous path can cross a box edge or
    corner). If it is exhausted without a far box, every collision-free path from q0 stays in
    it: **cage** proven; its certainly-free boxes give the certified region volume.
-2. Otherwise the chain of boxes that reached the far box (or a 6-connected chain of
-   certainly-free boxes) is turned into an exact path (`caging.escape.exact_chain`): a free
-   configuration is sought in each uncertain box by maximising the exact clearance, and
-   consecutive ones are joined by segments checked densely on the exact polygon (each step
-   moves every finger by at most half the current clearance, so the continuous path is free):
+2. Otherwise the chain of boxes that reached the far box is turned into an exact path
+   (`caging.escape.exact_chain`): a free configuration is sought in each uncertain box by
+   maximising the exact clearance, and consecutive ones are joined by segments checked
+   densely on the exact polygon (each step moves every finger by at most half the current
+   clearance, so the continuous path is free):
    **escape** proven, with the narrowest gap and where it is. Once the leak runs through
    finest-level boxes, a box where no free configuration is found is left out (taken as a
    wall for the escape search only, never for the cage proof) and another chain is sought,
@@ -60,7 +60,6 @@ from cagepipe.caging.cspace import Grid
 from cagepipe.caging.escape import (
     EscapePath,
     clearance,
-    confirm_path,
     exact_chain,
     signed_distance,
 )
@@ -956,26 +955,6 @@ def certify(
     return Certificate(proof, part.resolution, region, escape, (time.perf_counter() - t0) * 1e3)
 
 
-def _escape_seeds(part: _Partition, q: np.ndarray) -> np.ndarray:
-    """Certainly-free partition boxes at and next to q, joined to q by an exactly free
-    segment, as (level, t, i, j) rows."""
-    lv = part.levels[part.finest]
-    steps = np.vstack([np.zeros(3), np.diag([lv.cell_mm, lv.cell_mm, lv.dtheta_rad])])
-    seeds: list[np.ndarray] = []
-    g = part.geom
-    for step in np.vstack([steps, -steps[1:]]):
-        box = part.owner(q + step)
-        if any(np.array_equal(box, b) for b in seeds):
-            continue
-        lo, hi = part.extents(box[None, :])
-        centre = 0.5 * (lo[0] + hi[0])
-        centre[2] = q[2] + (centre[2] - q[2] + np.pi) % (2 * np.pi) - np.pi
-        segment = np.vstack([q, centre])
-        if confirm_path(g.segments, g.offsets, g.finger_radius_mm, g.reach_mm, segment):
-            seeds.append(box)
-    return np.array(seeds, dtype=np.int64).reshape(-1, 4)
-
-
 def _decide(part: _Partition, q: np.ndarray, refinement: Refinement):
     """Refine the partition along the leaks of the non-wall component until q is proven
     caged or escaping, or the leak runs through finest-level boxes only."""
@@ -992,13 +971,6 @@ def _decide(part: _Partition, q: np.ndarray, refinement: Refinement):
         escape = _exact_escape(part, q, walls, attempts=attempts, cap=cap)
         if escape is not None:
             return ESCAPE, None, escape
-        seeds = _escape_seeds(part, q)
-        if len(seeds):
-            free = part.search(seeds, connect26=False, cap=cap)
-            if free.outcome == _REACHED_FAR:
-                escape = _exact_escape(part, q, free, attempts=1, cap=cap)
-                if escape is not None:
-                    return ESCAPE, None, escape
         if part.mark(leak, reach=refinement.leak_reach) == 0:
             if coarse:  # the window budget is spent: the last chance is an exact path
                 escape = _exact_escape(part, q, walls, attempts=refinement.escape_chains, cap=cap)
