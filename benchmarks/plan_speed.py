@@ -1,4 +1,4 @@
-"""Speed of one grasp plan by caging (caging tests over the widths, clearance, squeeze), one core.
+"""Speed of one grasp plan by caging (caging tests, certification, squeeze), one core.
 
 The section-V hand (h = 30 mm, w 10–80 mm every 2 mm: 36 widths, r_f = 5 mm) at the paper's
 resolution (150 × 150 × 144). Objects: random shapes of the three generator groups (80 mm
@@ -6,18 +6,24 @@ circle) standing at (300, 0) mm in the table frame. The off-line mappings of the
 built once, before the timed plans, and reported separately. Prints median, p90 and max of the
 whole plan and of each phase (wall time), and of the plan's CPU time (what the wall time is on
 an idle core; the machine is shared), for all plans and for the plans that reach the squeeze.
+Plans are certified (`caging.certify`, default `Refinement()`) with the squeeze followed on the
+fine maps unless `--coarse-squeeze` (squeeze on the coarse maps) or `--no-certify` (the
+coarse certified check, no certification).
 
     .venv/bin/python benchmarks/plan_speed.py [--shapes-per-group 10]
+        [--coarse-squeeze | --no-certify]
 """
 
 from __future__ import annotations
 
 import argparse
+import collections
 import os
 import time
 
 import numpy as np
 
+from cagepipe.caging.certify import Refinement
 from cagepipe.caging.cspace import Grid
 from cagepipe.geometry.formation import Hand
 from cagepipe.grasp.maps import hand_offline_map
@@ -38,7 +44,10 @@ def main() -> None:
     parser.add_argument("--shapes-per-group", type=int, default=10)
     parser.add_argument("--seed", type=int, default=2026)
     parser.add_argument("--width-step", type=float, default=2.0)
+    parser.add_argument("--no-certify", action="store_true")
+    parser.add_argument("--coarse-squeeze", action="store_true")
     args = parser.parse_args()
+    certify = None if args.no_certify else Refinement()
     os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core
 
     grid, hand = Grid(), Hand()
@@ -54,11 +63,23 @@ def main() -> None:
     plans, cpu_ms = [], []
     for polygon in shapes:
         c0 = time.process_time()
-        plans.append(plan_grasp(polygon, hand, grid=grid, width_step_mm=args.width_step))
+        plans.append(
+            plan_grasp(
+                polygon,
+                hand,
+                grid=grid,
+                width_step_mm=args.width_step,
+                certify=certify,
+                fine_squeeze=not args.coarse_squeeze,
+            )
+        )
         cpu_ms.append((time.process_time() - c0) * 1e3)
     squeezed = [p for p in plans if p.squeeze is not None]
+    mode = "coarse check" if certify is None else "certified"
+    if certify is not None:
+        mode += ", squeeze on the " + ("coarse" if args.coarse_squeeze else "fine") + " maps"
     print(
-        f"plan: {len(plans)} shapes, {len(hand.widths(args.width_step))} widths, grid "
+        f"plan ({mode}): {len(plans)} shapes, {len(hand.widths(args.width_step))} widths, grid "
         f"{grid.nx}x{grid.ny}x{grid.ntheta}, one core"
     )
     print(f"  off-line mappings of all widths (once): {offline_ms:.1f} ms")
@@ -69,10 +90,15 @@ def main() -> None:
     print(_row("total", [p.elapsed_ms["total"] for p in plans]))
     print(_row("total cpu", cpu_ms))
     print(_row("map", [p.elapsed_ms["map"] for p in plans]))
+    certified = [p for p in plans if "certify" in p.elapsed_ms]
+    if certified:
+        print(_row("certify", [p.elapsed_ms["certify"] for p in certified]) + " (rejected)")
     if squeezed:
         print("plans with a squeeze")
         for phase in ("total", "map", "clearance", "squeeze"):
             print(_row(phase, [p.elapsed_ms[phase] for p in squeezed]))
+        outcomes = collections.Counter(p.squeeze.outcome for p in squeezed)
+        print(f"  squeeze outcomes {dict(outcomes)}")
 
 
 if __name__ == "__main__":

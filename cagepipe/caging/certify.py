@@ -61,6 +61,7 @@ from cagepipe.caging.escape import (
     EscapePath,
     clearance,
     exact_chain,
+    free_configuration,
     signed_distance,
 )
 from cagepipe.caging.regions import CageResult
@@ -901,11 +902,23 @@ def exact_clearance(polygon: Polygon, formation: Formation, q: np.ndarray) -> np
     negative where q collides."""
     geom = _geometry(polygon, formation)
     q = np.asarray(q, dtype=np.float64)
-    flat = q.reshape(-1, 3)
-    out = np.array(
-        [clearance(geom.segments, geom.offsets, geom.finger_radius_mm, *row) for row in flat]
-    )
+    flat = np.ascontiguousarray(q.reshape(-1, 3))
+    out = _clearances(geom.segments, geom.offsets, geom.finger_radius_mm, flat)
     return out.reshape(q.shape[:-1])
+
+
+def free_in_box(
+    polygon: Polygon, formation: Formation, lo: np.ndarray, hi: np.ndarray
+) -> tuple[np.ndarray, float]:
+    """The configuration of box [lo, hi] (x_mm, y_mm, θ_rad) with the largest exact
+    clearance found (`escape.free_configuration`), and that clearance (mm; ≤ 0: none free
+    was found)."""
+    g = _geometry(polygon, formation)
+    lo, hi = np.asarray(lo, np.float64), np.asarray(hi, np.float64)
+    q, gap = free_configuration(
+        g.segments, g.offsets, g.finger_radius_mm, g.reach_mm, 0.5 * (lo + hi), lo, hi, 300, True
+    )
+    return q, float(gap)
 
 
 def certify(

@@ -40,7 +40,7 @@ from cagepipe.grasp.plan_file import (
     read_plan,
     write_plan,
 )
-from cagepipe.grasp.squeeze import BROKEN, HELD, Squeeze, squeeze
+from cagepipe.grasp.squeeze import BROKEN, HELD, UNPROVEN, Squeeze, certified_squeeze, squeeze
 from cagepipe.options import N_B_BOXES
 from cagepipe.sensing.polygon_file import check_polygon_file, is_perceived_polygon
 
@@ -193,6 +193,7 @@ def plan_grasp(
     maps: HandMaps | None = None,
     supersample: int = 3,
     certify: certified_selection.Refinement | None = None,
+    fine_squeeze: bool = True,
 ) -> Plan:
     """Plan a grasp by caging of `polygon` (table frame) with `hand`.
 
@@ -200,7 +201,10 @@ def plan_grasp(
     against the other arguments); otherwise they are computed here (meta-object lattice
     refined `supersample` times). With `certify`, the pre-grasp is the proven cage
     (caging.certify, on that refinement schedule) with the largest certified margin over
-    the candidate regions (grasp.certified) instead of the coarse certified check.
+    the candidate regions (grasp.certified) instead of the coarse certified check, and
+    with `fine_squeeze` the squeeze is followed on the certifier's fine maps
+    (`squeeze.certified_squeeze`): the proven cages are tried by decreasing margin until one
+    is held; otherwise it is followed on the coarse maps.
     """
     t0 = time.perf_counter()
     if maps is None:
@@ -252,9 +256,12 @@ def plan_grasp(
         )
         elapsed = {"map": (t1 - t0) * 1e3, "clearance": (t2 - t1) * 1e3, "total": (t2 - t0) * 1e3}
         return Plan(REJECTED, reason, maps, None, None, None, elapsed)
+    if pick is not None and fine_squeeze:
+        pick, sq = _held_cage(maps, candidates, certify)
+        k, q = pick.width_index, pick.configuration
+    else:
+        sq = squeeze(maps, k, maps.width_map(k).component(region))
     w = float(maps.widths_mm[k])
-    component = maps.width_map(k).component(region)
-    sq = squeeze(maps, k, component)
     t3 = time.perf_counter()
     elapsed = {
         "map": (t1 - t0) * 1e3,
@@ -268,7 +275,16 @@ def plan_grasp(
             f" (wider-region widths {', '.join(f'{v:g}' for v in passed_over)} mm failed the "
             f"certified check)"
         )
-    if sq.outcome == BROKEN:
+    if sq.outcome == UNPROVEN:
+        verdict, reason = (
+            REJECTED,
+            (
+                f"{caged}, but the cage is not proven during the squeeze at "
+                f"w = {sq.end_width_mm:g} mm on the fine maps (proven down to "
+                f"w = {sq.widths_mm[-1]:g} mm)"
+            ),
+        )
+    elif sq.outcome == BROKEN:
         verdict, reason = (
             REJECTED,
             (
@@ -300,6 +316,21 @@ def plan_grasp(
             f"{m.translation_mm:.2f} mm and {m.rotation_deg:.1f}°"
         )
     return Plan(verdict, reason, maps, k, q, sq, elapsed, candidates, pick)
+
+
+def _held_cage(maps: HandMaps, candidates: list, refinement) -> tuple:
+    """The proven cage with the largest certified margin whose squeeze, followed on the fine
+    maps, holds the object, and its squeeze; when none holds, the best cage and its squeeze."""
+    cages = sorted(
+        (c for c in candidates if c.configuration is not None), key=lambda c: -c.score_mm
+    )
+    first = None
+    for c in cages:
+        sq = certified_squeeze(maps, c.width_index, c.certificate.region, refinement=refinement)
+        if sq.outcome == HELD:
+            return c, sq
+        first = first or (c, sq)
+    return first
 
 
 def _certified_choice(

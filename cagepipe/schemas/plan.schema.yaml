@@ -123,7 +123,7 @@ properties:
       - type: object
         required: [outcome, end_width_mm, widths_mm, region_boxes, region_volume_mm2_rad]
         properties:
-          outcome: {enum: [held, broken, not held]}
+          outcome: {enum: [held, broken, not held, unproven]}
           end_width_mm: {type: number}
           widths_mm: {$ref: "#/$defs/numbers"}
           region_boxes: {type: array, items: {type: integer, minimum: 0}}

@@ -66,6 +66,20 @@ def test_disk_is_planned_inside_its_analytic_window(radius):
     assert content["certified_resolution_mm"] <= Grid().cell_mm
 
 
+@pytest.mark.parametrize("radius", [22.5, 30.0])
+def test_disk_squeeze_on_the_fine_maps_holds_where_the_four_fingers_touch_it(radius):
+    # the region vanishes once every finger reaches the disk: w = 2 √((R + r_f)² − (h/2)²),
+    # the window's lower end; the hand closes in 2 mm steps, so it is held at the first step
+    # below it, and every width above was a proven cage
+    plan = planned(f"disk_{2 * radius:g}")
+    lo, _ = disk_window(radius)
+    sq = plan.squeeze
+    assert sq.certified and sq.outcome == "held"
+    assert lo - 2.0 < sq.end_width_mm < lo
+    assert (sq.widths_mm[:-1] > lo).all() and (sq.region_boxes[:-1] > 0).all()
+    assert plan.to_json()["grasp_width_mm"] == sq.end_width_mm
+
+
 def test_rectangle_70_by_44_is_planned():
     plan = planned("rectangle_70x44")
     assert plan.verdict == PLANNED, plan.reason
@@ -133,6 +147,7 @@ def test_each_recording_is_planned_or_rejected_with_a_proof_never_undecided(reco
     if plan.verdict == PLANNED:
         assert content["proof"] == CAGE
         assert content["margin_translation_mm"] > 0
+        assert plan.squeeze.certified and content["squeeze"]["outcome"] == "held"
         return
     # rejected: not cageable on the coarse maps, or every candidate disproved
     assert content["proof"] != UNDECIDED, plan.reason
