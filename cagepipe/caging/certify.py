@@ -263,6 +263,11 @@ class Certificate:
     escape : EscapePath or None
         The confirmed escape (ESCAPE only).
     elapsed_ms : float
+    blocked_clearance_mm : float or None
+        UNDECIDED only, when every way out at the floor crosses boxes in which the exact
+        escape search found no free configuration: the largest clearance it found in them
+        (mm, ≤ 0). Near 0, the cage (if it is one) is closed by an overlap about that small,
+        beyond any practical floor.
     """
 
     proof: str
@@ -270,6 +275,7 @@ class Certificate:
     region: Region | None
     escape: EscapePath | None
     elapsed_ms: float
+    blocked_clearance_mm: float | None = None
 
     @property
     def region_volume_mm2_rad(self) -> float:
@@ -673,6 +679,7 @@ class _Partition:
         self.stamp = np.zeros(n0 * 512, dtype=np.int32)
         self.stamps = 0
         self.found: dict = {}  # box → configuration found in it by the exact escape search
+        self.blocked_mm: float | None = None  # see Certificate.blocked_clearance_mm
 
     def _table_index(self, boxes: np.ndarray) -> np.ndarray:
         """Index into `table` of the blocks of boxes (level, t, i, j) (-1 off the levels)."""
@@ -872,6 +879,7 @@ def _exact_escape(
     run again for another chain, up to `attempts` chains."""
     g = part.geom
     saved = []
+    blocked = -np.inf
     if attempts > 1:  # chains through the fewest uncertain boxes
         search = part.search(part.owner(q)[None, :], connect26=True, cap=cap, weighted=True)
     try:
@@ -887,8 +895,15 @@ def _exact_escape(
                 return escape
             if attempt + 1 == attempts or not len(failed):
                 return None
+            # a box left out for a segment that could not be joined did hold a free one
+            found = [part.found.get(tuple(search.boxes[o, :4]), (None, np.inf)) for o in failed]
+            blocked = max(blocked, *(g for _, g in found))
             saved.append(part.exclude(search.boxes[failed, :4]))
             search = part.search(part.owner(q)[None, :], connect26=True, cap=cap, weighted=True)
+            if search.outcome == _EXHAUSTED:
+                # every way out crosses a box left out: none holds a free configuration found
+                part.blocked_mm = float(blocked) if blocked <= 0 else None
+                return None
             if search.outcome != _REACHED_FAR:
                 return None
         return None
@@ -965,7 +980,9 @@ def certify(
     levels = refinement.levels(grid)
     part = _Partition(geom, grid, levels[0], levels[-1])
     proof, region, escape = _decide(part, q, refinement)
-    return Certificate(proof, part.resolution, region, escape, (time.perf_counter() - t0) * 1e3)
+    elapsed = (time.perf_counter() - t0) * 1e3
+    blocked = part.blocked_mm if proof == UNDECIDED else None
+    return Certificate(proof, part.resolution, region, escape, elapsed, blocked)
 
 
 def _decide(part: _Partition, q: np.ndarray, refinement: Refinement):

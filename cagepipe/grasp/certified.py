@@ -140,12 +140,26 @@ def rejection(maps: HandMaps, candidates: list[Candidate]) -> str:
             )
         undecided = [c for c in candidates if c.certificate.proof == UNDECIDED]
         tail = f"; {len(undecided)} undecided at the floor" if undecided else ""
-        return f"no proven cage: proven escapes at {', '.join(parts)}{tail}"
+        return (
+            f"no proven cage: proven escapes at {', '.join(parts)}{tail}{_blocked(maps, undecided)}"
+        )
     level = candidates[-1].certificate.level
     return (
         f"no proven cage: {len(candidates)} candidate regions undecided at the floor "
-        f"{level.cell_mm:.3g} mm / {np.degrees(level.dtheta_rad):.3g}°"
+        f"{level.cell_mm:.3g} mm / {np.degrees(level.dtheta_rad):.3g}°{_blocked(maps, candidates)}"
     )
+
+
+def _blocked(maps: HandMaps, candidates: list[Candidate]) -> str:
+    """Clause naming the undecided candidates whose every way out crosses boxes with no free
+    configuration found, with the overlap left there."""
+    parts = [
+        f"w = {maps.widths_mm[c.width_index]:g} mm (every way out crosses boxes where the best "
+        f"configuration found still overlaps by {-c.certificate.blocked_clearance_mm:.4f} mm)"
+        for c in candidates
+        if c.certificate.proof == UNDECIDED and c.certificate.blocked_clearance_mm is not None
+    ]
+    return f"; closed only by sub-floor overlaps at {', '.join(parts)}" if parts else ""
 
 
 def plan_fields(candidates: list[Candidate] | None, chosen: Candidate | None) -> dict:
