@@ -497,9 +497,9 @@ def _search(
         key, idx = heapq.heappop(heap)
         m, t, i, j, _ = rows[idx]
         if cost[idx] - key >= far_reach + cell[m]:
-            return 1, rows, parent, idx
+            return 1, _pack(rows), _pack_parent(parent), idx
         if len(rows) > cap:
-            return 2, rows, parent, np.int64(-1)
+            return 2, _pack(rows), _pack_parent(parent), np.int64(-1)
         for dt in range(-1, 2):
             for di in range(-1, 2):
                 for dj in range(-1, 2):
@@ -562,7 +562,26 @@ def _search(
                         x = -extent + (ib + 0.5) * cell[lb] - centre_x
                         y = -extent + (jb + 0.5) * cell[lb] - centre_y
                         heapq.heappush(heap, (cost[-1] - np.hypot(x, y), np.int64(len(rows) - 1)))
-    return 0, rows, parent, np.int64(-1)
+    return 0, _pack(rows), _pack_parent(parent), np.int64(-1)
+
+
+@numba.njit(cache=True)
+def _pack(rows):
+    """(N, 5) int64 array of the search's rows (level, t, i, j, status)."""
+    out = np.empty((len(rows), 5), dtype=np.int64)
+    for n in range(len(rows)):
+        r = rows[n]
+        out[n, 0], out[n, 1], out[n, 2], out[n, 3], out[n, 4] = r[0], r[1], r[2], r[3], r[4]
+    return out
+
+
+@numba.njit(cache=True)
+def _pack_parent(parent):
+    """(N,) int64 array of the search's parent indices."""
+    out = np.empty(len(parent), dtype=np.int64)
+    for n in range(len(parent)):
+        out[n] = parent[n]
+    return out
 
 
 @numba.njit(cache=True)
@@ -830,8 +849,7 @@ class _Partition:
             np.int32(self.stamps),
             weighted,
         )
-        boxes = np.array(rows, dtype=np.int64).reshape(-1, 5)
-        return _Search(int(outcome), boxes, np.asarray(parent, dtype=np.int64), int(far))
+        return _Search(int(outcome), rows, parent, int(far))
 
     def extents(self, boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(N, 3) low and high corners (x_mm, y_mm, θ_rad) of boxes (level, t, i, j, ...)."""
