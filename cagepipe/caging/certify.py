@@ -379,9 +379,9 @@ def _slot(win, table, lv, t, i, j):
     if bi >= win[lv, 1] or bj >= win[lv, 3]:
         return np.int64(-1)
     block = table[win[lv, 5] + ((t >> 3) * win[lv, 1] + bi) * win[lv, 3] + bj]
-    if block < 0:
+    if block == 0:
         return np.int64(-1)
-    return np.int64(block) * 512 + ((t & 7) * 8 + (ii & 7)) * 8 + (jj & 7)
+    return (np.int64(block) - 1) * 512 + ((t & 7) * 8 + (ii & 7)) * 8 + (jj & 7)
 
 
 @numba.njit(cache=True)
@@ -688,10 +688,11 @@ class _Partition:
             nbt = -(-int(self.nth[m]) // _BLOCK)
             self.win[m] = (lo[0] * s, n_blocks[0] * s, lo[1] * s, n_blocks[1] * s, nbt, offset)
             offset += int(nbt * n_blocks[0] * s * n_blocks[1] * s)
-        self.table = np.full(offset, -1, dtype=np.int32)
+        self.table = np.zeros(offset, dtype=np.int32)  # block number + 1, 0: none
         first = self.win[coarsest]
         n0 = int(first[1] * first[3] * first[4])
-        self.table[first[5] : first[5] + n0] = np.arange(n0, dtype=np.int32)
+        self.table[first[5] : first[5] + n0] = np.arange(1, n0 + 1, dtype=np.int32)
+        self.deepest = coarsest
         self.blocks = n0
         self.status = np.full(n0 * 512, -1, dtype=np.int8)
         self.split = np.zeros(n0 * 512, dtype=np.int8)
@@ -714,13 +715,16 @@ class _Partition:
         """Allocate the blocks of boxes (level, t, i, j), within the budget."""
         index = self._table_index(boxes)
         index = np.unique(index[index >= 0])
-        index = index[self.table[index] < 0]
+        index = index[self.table[index] == 0]
         room = _WINDOW_BOXES // 512 - self.blocks
         index = index[: max(room, 0)]
         if not len(index):
             return
-        self.table[index] = np.arange(self.blocks, self.blocks + len(index), dtype=np.int32)
+        self.table[index] = np.arange(self.blocks + 1, self.blocks + len(index) + 1, dtype=np.int32)
         self.blocks += len(index)
+        offsets = self.win[self.coarsest : self.finest + 1, 5]  # where each level's blocks start
+        level = self.coarsest + int(np.searchsorted(offsets, index[-1], "right")) - 1
+        self.deepest = max(self.deepest, level)
         if self.blocks * 512 > len(self.status):
             size = max(2 * len(self.status), self.blocks * 512)
             self.status = np.concatenate(
@@ -766,12 +770,7 @@ class _Partition:
     @property
     def resolution(self) -> Level:
         """The finest level of the partition so far."""
-        deepest = self.coarsest
-        for m in range(self.coarsest + 1, self.finest + 1):
-            w = self.win[m]
-            if (self.table[w[5] : w[5] + w[1] * w[3] * w[4]] >= 0).any():
-                deepest = m
-        return self.levels[deepest]
+        return self.levels[self.deepest]
 
     def classified(self) -> tuple[np.ndarray, np.ndarray]:
         """Every box classified so far: (N, 4) (level, t, i, j) and (N,) status."""
@@ -779,14 +778,14 @@ class _Partition:
         for m in range(self.coarsest, self.finest + 1):
             w = self.win[m]
             part = self.table[w[5] : w[5] + w[1] * w[3] * w[4]]
-            (flat,) = np.nonzero(part >= 0)
+            (flat,) = np.nonzero(part > 0)
             bt, rest = np.divmod(flat, w[1] * w[3])
             bi, bj = np.divmod(rest, w[3])
             u = np.arange(512)
             t = (bt[:, None] * 8 + u // 64).ravel()
             i = (w[0] + bi[:, None] * 8 + (u // 8) % 8).ravel()
             j = (w[2] + bj[:, None] * 8 + u % 8).ravel()
-            slot = (part[flat].astype(np.int64)[:, None] * 512 + u).ravel()
+            slot = ((part[flat].astype(np.int64) - 1)[:, None] * 512 + u).ravel()
             keep = self.status[slot] >= 0
             rows.append(np.column_stack([np.full(keep.sum(), m), t[keep], i[keep], j[keep],
                                          self.status[slot[keep]]]))  # fmt: skip
