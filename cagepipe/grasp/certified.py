@@ -12,6 +12,7 @@ cage may break, both on the certified fine map.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,11 +67,16 @@ def certified_candidates(
     refinement: Refinement | None = None,
     max_candidates: int = 8,
     max_cages: int = 2,
+    second_pass_rounds: int = 64,
 ) -> list[Candidate]:
     """Certify the coarse candidate regions of `maps`, largest first.
 
     Stops after `max_candidates` certifications or `max_cages` proven cages, whichever comes
-    first. Returns every candidate certified, in that order.
+    first. When none is a proven cage, the undecided candidates are certified again with
+    `second_pass_rounds` leak rounds (at least the refinement's), largest first, until
+    `max_cages` are proven; an undecided one whose every way out crosses boxes with no free
+    configuration found (`Certificate.blocked_clearance_mm`) is not tried again. Returns
+    every candidate certified, in that order (a second pass replaces a candidate's answer).
     """
     refinement = Refinement() if refinement is None else refinement
     pool = []
@@ -81,9 +87,9 @@ def certified_candidates(
             pool.append((int(sizes[0]), k, 1))
     pool.sort(key=lambda item: (-item[0], item[1], item[2]))
     out: list[Candidate] = []
-    cages = 0
+    seeds: list[np.ndarray] = []
     for _, k, region in pool:
-        if len(out) >= max_candidates or cages >= max_cages:
+        if len(out) >= max_candidates or sum(c.configuration is not None for c in out) >= max_cages:
             break
         formation = maps.formation(k)
         component = maps.width_map(k).component(region)
@@ -91,14 +97,33 @@ def certified_candidates(
         if seed.exact_clearance_mm <= 0:
             continue
         q0 = np.array([seed.x_mm, seed.y_mm, seed.theta_rad])
-        cert = certify(maps.local_polygon, formation, q0, grid=maps.grid, refinement=refinement)
-        configuration, margin = None, None
-        if cert.proof == CAGE and cert.region is not None and cert.region.free.any():
-            q, margin = best_configuration(cert.region)
-            configuration = _configuration(maps, k, q, margin)
-            cages += 1
-        out.append(Candidate(k, region, cert, configuration, margin))
+        out.append(_candidate(maps, k, region, q0, refinement))
+        seeds.append(q0)
+    rounds = max(second_pass_rounds, refinement.max_rounds)
+    if any(c.configuration is not None for c in out) or rounds == refinement.max_rounds:
+        return out
+    patient = dataclasses.replace(refinement, max_rounds=rounds)
+    cages = 0
+    for n, c in enumerate(out):
+        cert = c.certificate
+        if cages >= max_cages or cert.proof != UNDECIDED or cert.blocked_clearance_mm is not None:
+            continue
+        out[n] = _candidate(maps, c.width_index, c.region, seeds[n], patient)
+        cages += out[n].configuration is not None
     return out
+
+
+def _candidate(
+    maps: HandMaps, k: int, region: int, q0: np.ndarray, refinement: Refinement
+) -> Candidate:
+    """Certify configuration q0 at width index k; a proven cage gets its best pre-grasp."""
+    formation = maps.formation(k)
+    cert = certify(maps.local_polygon, formation, q0, grid=maps.grid, refinement=refinement)
+    configuration, margin = None, None
+    if cert.proof == CAGE and cert.region is not None and cert.region.free.any():
+        q, margin = best_configuration(cert.region)
+        configuration = _configuration(maps, k, q, margin)
+    return Candidate(k, region, cert, configuration, margin)
 
 
 def _configuration(maps: HandMaps, k: int, q: np.ndarray, margin: Margins) -> CagingConfiguration:
@@ -121,45 +146,39 @@ def best_candidate(candidates: list[Candidate]) -> Candidate | None:
 
 
 def rejection(maps: HandMaps, candidates: list[Candidate]) -> str:
-    """One sentence for a plan none of whose candidates is a proven cage."""
+    """One sentence for a plan none of whose candidates is a proven cage, naming each
+    candidate's answer: escape with its narrowest gap and where, undecided with the level
+    reached (and the overlap left, when every way out crosses boxes with none free found)."""
     if not candidates:
         return (
             f"no certifiable candidate: no caging region of more than n_b = {maps.n_b} boxes "
             f"has a collision-free optimal configuration"
         )
-    escapes = [c for c in candidates if c.certificate.proof == ESCAPE]
-    if escapes:
-        parts = []
-        for c in escapes:
-            e = c.certificate.escape
+    parts = []
+    for c in candidates:
+        cert = c.certificate
+        width = f"w = {maps.widths_mm[c.width_index]:g} mm"
+        if cert.proof == ESCAPE:
+            e = cert.escape
             x, y, th = e.narrowest_at
             parts.append(
-                f"w = {maps.widths_mm[c.width_index]:g} mm (narrowest gap "
-                f"{e.narrowest_gap_mm:.3f} mm at x = {x:.2f}, y = {y:.2f} mm, "
-                f"θ = {np.degrees(th):.1f}°)"
+                f"{width} escapes (narrowest gap {e.narrowest_gap_mm:.3f} mm at x = {x:.2f}, "
+                f"y = {y:.2f} mm, θ = {np.degrees(th):.1f}°)"
             )
-        undecided = [c for c in candidates if c.certificate.proof == UNDECIDED]
-        tail = f"; {len(undecided)} undecided at the floor" if undecided else ""
-        return (
-            f"no proven cage: proven escapes at {', '.join(parts)}{tail}{_blocked(maps, undecided)}"
-        )
-    level = candidates[-1].certificate.level
-    return (
-        f"no proven cage: {len(candidates)} candidate regions undecided at the floor "
-        f"{level.cell_mm:.3g} mm / {np.degrees(level.dtheta_rad):.3g}°{_blocked(maps, candidates)}"
-    )
-
-
-def _blocked(maps: HandMaps, candidates: list[Candidate]) -> str:
-    """Clause naming the undecided candidates whose every way out crosses boxes with no free
-    configuration found, with the overlap left there."""
-    parts = [
-        f"w = {maps.widths_mm[c.width_index]:g} mm (every way out crosses boxes where the best "
-        f"configuration found still overlaps by {-c.certificate.blocked_clearance_mm:.4f} mm)"
-        for c in candidates
-        if c.certificate.proof == UNDECIDED and c.certificate.blocked_clearance_mm is not None
-    ]
-    return f"; closed only by sub-floor overlaps at {', '.join(parts)}" if parts else ""
+        elif cert.proof == UNDECIDED:
+            level = cert.level
+            text = (
+                f"{width} undecided at {level.cell_mm:.3g} mm / {np.degrees(level.dtheta_rad):.3g}°"
+            )
+            if cert.blocked_clearance_mm is not None:
+                text += (
+                    f" (every way out crosses boxes where the best configuration found still "
+                    f"overlaps by {-cert.blocked_clearance_mm:.4f} mm)"
+                )
+            parts.append(text)
+        else:
+            parts.append(f"{width} a proven cage with no certainly-free box")
+    return f"no proven cage: {'; '.join(parts)}"
 
 
 def plan_fields(candidates: list[Candidate] | None, chosen: Candidate | None) -> dict:

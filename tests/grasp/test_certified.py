@@ -14,6 +14,8 @@ from cagepipe.caging.certify import CAGE, ESCAPE, UNDECIDED, Refinement
 from cagepipe.caging.cspace import Grid
 from cagepipe.geometry.formation import Hand
 from cagepipe.geometry.polygon import Polygon
+from cagepipe.grasp.certified import certified_candidates
+from cagepipe.grasp.maps import map_hand
 from cagepipe.grasp.plan import PLANNED, REJECTED, check_plan, plan_grasp
 from cagepipe.sensing import mcap_io, perception
 from tests.escape import collision_free, find_escape
@@ -78,6 +80,18 @@ def test_disk_squeeze_on_the_fine_maps_holds_where_the_four_fingers_touch_it(rad
     assert lo - 2.0 < sq.end_width_mm < lo
     assert (sq.widths_mm[:-1] > lo).all() and (sq.region_boxes[:-1] > 0).all()
     assert plan.to_json()["grasp_width_mm"] == sq.end_width_mm
+
+
+def test_undecided_candidates_get_a_second_pass_with_more_rounds_when_no_cage_is_proven():
+    # at w = 67–68 mm the 60 mm disk is a true cage (window 63.2–70 mm) that 16 leak rounds
+    # do not prove; with one round (and no second pass) nothing is decided
+    hand = Hand(width_min_mm=67.0, width_max_mm=68.0)
+    maps = map_hand(disk(30.0), hand, grid=Grid(), width_step_mm=1.0, n_b=0)
+    once = certified_candidates(maps, refinement=Refinement(max_rounds=1), second_pass_rounds=1)
+    assert [c.certificate.proof for c in once] == [UNDECIDED, UNDECIDED]
+    again = certified_candidates(maps, refinement=Refinement(max_rounds=1))
+    assert [c.certificate.proof for c in again] == [CAGE, CAGE]
+    assert all(c.margins.translation_mm > 0 for c in again)
 
 
 def test_rectangle_70_by_44_is_planned():
