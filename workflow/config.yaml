@@ -27,6 +27,7 @@ study:
   failure_examples: 4
   certify_per_set: 500
   certify_seed: 0
+  certify_per_chunk: 50
   sweep:
     min_mm: 10
     max_mm: 80

@@ -1,4 +1,5 @@
-"""`cagepipe study formations|run|tables|figures|claims|rerun`: the formation study."""
+"""`cagepipe study formations|run|tables|figures|certify|certified-tables|claims|rerun`: the
+formation study."""
 
 from __future__ import annotations
 
@@ -86,6 +87,8 @@ def _study_figures(args: argparse.Namespace) -> int:
 
     if args.sweep:
         figures.sweep_figures(args.tables, args.out_dir)
+    elif args.certified:
+        figures.certified_figures(args.tables, args.out_dir)
     else:
         figures.study_figures(
             args.tables, args.formations, args.shapes, args.out_dir, examples=args.examples
@@ -98,16 +101,25 @@ def _study_certify(args: argparse.Namespace) -> int:
 
     options = study_options(args)
     g = grid_options(args)
-    shares = certify_file(
+    summary = certify_file(
         args.shards,
         args.shapes,
         args.formations,
         args.out,
-        args.tables_dir,
         per_set=args.per_set or options.certify_per_set,
         seed=options.certify_seed if args.seed is None else args.seed,
+        chunk=args.chunk,
+        chunk_size=None if args.chunk_size == 0 else args.chunk_size or options.certify_per_chunk,
         supersample=g.supersample,
     )
+    print(json.dumps(summary))
+    return 0
+
+
+def _study_certified_tables(args: argparse.Namespace) -> int:
+    from cagepipe.study.certified_rates import certified_tables_file
+
+    shares = certified_tables_file(args.verdicts, args.study_tables, args.out, args.tables_dir)
     print(shares.to_string(index=False))
     return 0
 
@@ -163,6 +175,7 @@ _STUDY_STEPS: dict[str, Callable[[argparse.Namespace], int]] = {
     "tables": _study_tables,
     "figures": _study_figures,
     "certify": _study_certify,
+    "certified-tables": _study_certified_tables,
     "claims": _study_claims,
     "rerun": _study_rerun,
 }
@@ -262,8 +275,15 @@ def _add_study(sub: argparse._SubParsersAction) -> None:
     figs.add_argument("--shapes", nargs="*", default=[], metavar="SET.parquet")
     figs.add_argument("--examples", type=int, default=4, help="failure examples per set")
     figs.add_argument("--sweep", action="store_true")
+    figs.add_argument(
+        "--certified",
+        action="store_true",
+        help="Fig. 8-11 with the certified rates (--tables: the certified tables folder)",
+    )
     figs.add_argument("--out-dir", required=True)
-    cert = steps.add_parser("certify", help="certify a stratified sample of the caged verdicts")
+    cert = steps.add_parser(
+        "certify", help="certify a chunk of the stratified sample of the caged verdicts"
+    )
     cert.add_argument("--shards", nargs="+", required=True)
     cert.add_argument("--shapes", nargs="+", required=True, metavar="SET.parquet")
     cert.add_argument("--formations", required=True, metavar="F.json")
@@ -271,9 +291,25 @@ def _add_study(sub: argparse._SubParsersAction) -> None:
         "--per-set", type=int, default=None, metavar="N", help=f"(default {d.certify_per_set})"
     )
     cert.add_argument("--seed", type=int, default=None, help=f"(default {d.certify_seed})")
-    cert.add_argument("--out", required=True, metavar="CERTIFIED.parquet")
-    cert.add_argument("--tables-dir", required=True, metavar="DIR")
+    cert.add_argument(
+        "--chunk", type=int, default=0, metavar="K", help="chunk of each set's sample (default 0)"
+    )
+    cert.add_argument(
+        "--chunk-size",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"verdicts per chunk and set (default {d.certify_per_chunk}; 0: the whole sample)",
+    )
+    cert.add_argument("--out", required=True, metavar="CHUNK.parquet")
     add_grid_arguments(cert)
+    ct = steps.add_parser(
+        "certified-tables", help="join certified chunks; proof shares and certified rates"
+    )
+    ct.add_argument("--verdicts", nargs="+", required=True, metavar="CHUNK.parquet")
+    ct.add_argument("--study-tables", required=True, metavar="DIR")
+    ct.add_argument("--out", required=True, metavar="VERDICTS.parquet")
+    ct.add_argument("--tables-dir", required=True, metavar="DIR")
     cl = steps.add_parser("claims", help="the paper's claims vs the measured rates")
     cl.add_argument("--study-tables", required=True, metavar="DIR")
     cl.add_argument("--sweep-tables", required=True, metavar="DIR")

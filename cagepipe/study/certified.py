@@ -3,35 +3,85 @@
 The box-centre rule closes passages narrower than a box, so some "caged" verdicts are false.
 A seeded sample of the caged verdicts of the basic design, stratified by set and row h, is
 certified (`cagepipe.caging.certify.certify_verdict`: the largest region, seeded at its optimal
-configuration, refined until proven a cage, proven an escape, or undecided at the floor), and
-the shares of each proof are reported per set and row with Wilson 95 % intervals.
+configuration, refined until proven a cage, proven an escape, or undecided at the floor).
+
+The sample is cut into chunks (per set, `chunk_size` verdicts of the sorted sample each) that
+run as separate jobs; a set's sample depends only on the seed, the set and its rows, so the
+chunks of every set concatenated are the unsharded sample. The shares of each proof per set
+and row are in `certified_shares`; rows pooled over strata are weighted by the strata's sizes
+(the caged verdicts of each set and row), because every row gets the same quota.
 """
 
 from __future__ import annotations
 
+import json
 import time
 import zlib
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 
 from cagepipe.caging.certify import Refinement, certify_verdict
 from cagepipe.caging.cspace import Grid, offline_map
 from cagepipe.caging.regions import cage_test
-from cagepipe.errors import InputFileError
+from cagepipe.errors import CagepipeError, InputFileError
 from cagepipe.files import atomic_path
 from cagepipe.geometry.formation import rectangle
 from cagepipe.shapes.shape import ShapeSet
-from cagepipe.stats import wilson
+from cagepipe.stats import Z_95, wilson
 from cagepipe.study.tables import ALL_SETS
 
 PROOFS = ("cage", "escape", "undecided")
-"""The certifier's answers; a verdict whose region has no collision-free seed is 'undecided'."""
+"""The certifier's answers; a verdict whose region has no collision-free seed, or whose
+certification failed (column error), counts as 'undecided'."""
 
 
 PROOF_ONLY = Refinement(polish_levels=0)
 """The certifier's default schedule without the polish of a proven cage (margins, not proof)."""
+
+
+FORMAT_VERSION = 1
+"""Version of a certified chunk file (metadata key ``cagepipe.certified``)."""
+
+_METADATA_KEY = b"cagepipe.certified"
+
+CERTIFIED_COLUMNS = (
+    "stratum_caged",
+    "chunk",
+    "proof",
+    "seeded",
+    "error",
+    "resolution_mm",
+    "resolution_deg",
+    "region_volume_mm2_rad",
+    "escape_gap_mm",
+    "certify_ms",
+    "verdict_ms",
+)
+"""Columns a certified chunk adds to the sampled shard rows: stratum_caged (caged verdicts of
+the verdict's set and row: the stratum's size), chunk, proof (one of `PROOFS`), seeded (False:
+no collision-free configuration in the region), error (message of a failed certification, else
+empty), resolution_mm / resolution_deg (box size and Δθ of the level decided at, the floor
+level when undecided), region_volume_mm2_rad (certified free volume of a proven cage),
+escape_gap_mm (narrowest clearance along a proven escape), certify_ms (the certifier's own
+time) and verdict_ms (wall time of the verdict: caging test rerun, seed, certification). Further
+scalar figures the certifier reports (`Certificate.to_json`) are kept under their own names."""
+
+_KNOWN = {
+    "proof": "proof",
+    "certified_resolution_mm": "resolution_mm",
+    "certified_resolution_deg": "resolution_deg",
+    "certified_region_volume_mm2_rad": "region_volume_mm2_rad",
+    "escape_gap_mm": "escape_gap_mm",
+    "certify_ms": "certify_ms",
+}
+
+_VERDICT_FAILURES = (CagepipeError, ArithmeticError, LookupError, ValueError, MemoryError)
+"""Failures of one verdict's certification that are recorded (column error), not raised, so
+that one bad verdict does not end a chunk of hundreds."""
 
 
 def sample_caged(results: pd.DataFrame, *, per_set: int, seed: int = 0) -> pd.DataFrame:
@@ -39,7 +89,7 @@ def sample_caged(results: pd.DataFrame, *, per_set: int, seed: int = 0) -> pd.Da
 
     Each set's `per_set` draws are split evenly over its rows (the first rows take the
     remainder); a row with fewer caged verdicts gives all of them. A stratum's draw depends only
-    on `seed`, its set and its h, not on the other strata.
+    on `seed`, its set and its h, not on the other strata (nor on the other sets' shards).
 
     Parameters
     ----------
@@ -52,7 +102,8 @@ def sample_caged(results: pd.DataFrame, *, per_set: int, seed: int = 0) -> pd.Da
     Returns
     -------
     DataFrame
-        The sampled rows, sorted by set, h_mm, shape_id, formation_id.
+        The sampled rows plus column stratum_caged (caged verdicts of the row's set and h),
+        sorted by set, h_mm, shape_id, formation_id.
     """
     if per_set < 1:
         raise InputFileError(f"certified sample: per_set = {per_set} is out of range; valid: >= 1")
@@ -65,14 +116,27 @@ def sample_caged(results: pd.DataFrame, *, per_set: int, seed: int = 0) -> pd.Da
             stratum = by_set[by_set["h_mm"] == h].sort_values(["shape_id", "formation_id"])
             rng = np.random.default_rng([seed, zlib.crc32(name.encode()), round(1000 * h)])
             pick = np.sort(rng.choice(len(stratum), min(k, len(stratum)), replace=False))
-            parts.append(stratum.iloc[pick])
+            parts.append(stratum.iloc[pick].assign(stratum_caged=len(stratum)))
     if not parts:
-        return caged.iloc[:0].copy()
+        return caged.iloc[:0].assign(stratum_caged=pd.Series(dtype="int64"))
     return (
         pd.concat(parts)
         .sort_values(["set", "h_mm", "shape_id", "formation_id"])
         .reset_index(drop=True)
     )
+
+
+def sample_chunk(sample: pd.DataFrame, *, chunk: int, chunk_size: int) -> pd.DataFrame:
+    """Chunk `chunk` of each set's sample: its rows chunk·size … (chunk + 1)·size − 1 in the
+    sample's order (empty past the end). Column chunk records it."""
+    if chunk < 0 or chunk_size < 1:
+        raise InputFileError(
+            f"certified sample: chunk {chunk}, chunk size {chunk_size} out of range; "
+            "valid: chunk >= 0, chunk size >= 1"
+        )
+    position = sample.groupby("set", sort=False).cumcount()
+    keep = (position >= chunk * chunk_size) & (position < (chunk + 1) * chunk_size)
+    return sample[keep].assign(chunk=chunk).reset_index(drop=True)
 
 
 def certify_sample(
@@ -85,57 +149,151 @@ def certify_sample(
     supersample: int = 3,
     refinement: Refinement = PROOF_ONLY,
 ) -> pd.DataFrame:
-    """Certify each sampled verdict: `sample` plus columns proof (one of `PROOFS`), seeded
-    (False: the region had no collision-free configuration to certify, counted undecided) and
-    certify_ms (wall time of the certification, ms).
+    """Certify each sampled verdict: `sample` plus the proof columns (`CERTIFIED_COLUMNS`).
 
-    The caging test is rerun on `grid` to get the verdict's regions; a verdict it no longer
-    finds caged is an error (the sample and the grid disagree).
+    The caging test is rerun on `grid` to get the verdict's regions (one off-line map per
+    formation, built once). A verdict the rerun no longer finds caged, or whose certification
+    fails, is recorded as undecided with its message in column error.
     """
     shapes = {(s.name, shape.id): shape for s in shape_sets for shape in s.shapes}
-    proofs, seeded, elapsed = [], [], []
+    maps = {}
+    records = []
     for r in sample.itertuples():
         shape = shapes.get((r.set, r.shape_id))
         if shape is None:
             raise InputFileError(f"certified sample: shape {r.shape_id} of {r.set} not found")
         formation = rectangle(r.w_mm, r.h_mm, finger_radius_mm)
-        omap = offline_map(formation, grid, supersample=supersample)
-        result = cage_test(shape.polygon, omap, n_b=n_b)
-        if not result.caged:
-            raise InputFileError(
-                f"certified sample: {r.shape_id} with {r.formation_id} is not caged on {grid}"
-            )
         start = time.perf_counter()
-        proof = certify_verdict(shape.polygon, formation, result, refinement=refinement)["proof"]
-        elapsed.append(1000 * (time.perf_counter() - start))
-        seeded.append(proof is not None)
-        proofs.append(proof if proof in PROOFS else "undecided")
-    return sample.assign(proof=proofs, seeded=seeded, certify_ms=elapsed)
+        if r.formation_id not in maps:
+            maps[r.formation_id] = offline_map(formation, grid, supersample=supersample)
+        record = {"proof": None, "error": ""}
+        try:
+            result = cage_test(shape.polygon, maps[r.formation_id], n_b=n_b)
+            if not result.caged:
+                raise InputFileError(
+                    f"{r.shape_id} with {r.formation_id} is not caged on {grid} (the sample "
+                    "and the grid disagree)"
+                )
+            fields = certify_verdict(shape.polygon, formation, result, refinement=refinement)
+            record |= {_KNOWN.get(k, k): v for k, v in fields.items() if np.isscalar(v)}
+        except _VERDICT_FAILURES as exc:
+            record["error"] = f"{type(exc).__name__}: {exc}"
+        record["verdict_ms"] = 1000 * (time.perf_counter() - start)
+        record["seeded"] = record["proof"] is not None
+        if record["proof"] not in PROOFS:
+            record["proof"] = "undecided"
+        records.append(record)
+    proofs = pd.DataFrame(records, index=sample.index)
+    out = sample.copy()
+    for col in CERTIFIED_COLUMNS:
+        if col in proofs:
+            out[col] = proofs[col]
+        elif col not in out:
+            out[col] = np.nan
+    extra = [c for c in proofs.columns if c not in out.columns]
+    return pd.concat([out, proofs[extra]], axis=1)
+
+
+def _stratified(k: np.ndarray, n: np.ndarray, size: np.ndarray) -> tuple[float, float, float]:
+    """Share and 95 % interval of a stratified sample: k of n per stratum of `size` verdicts.
+
+    The share is Σ W_h k_h/n_h with W_h = size_h/Σ size; the interval is Wilson's at the
+    effective sample size p(1 − p)/Var (Var = Σ W_h² p_h(1 − p_h)/n_h), or at Σ n when the
+    variance is 0 (every stratum all or nothing). One stratum: the plain Wilson interval.
+    """
+    k, n, size = (np.asarray(a, dtype=np.float64) for a in (k, n, size))
+    used = n > 0
+    if not used.any():
+        return np.nan, np.nan, np.nan
+    k, n, size = k[used], n[used], size[used]
+    w = size / size.sum()
+    p_h = k / n
+    p = float(np.sum(w * p_h))
+    var = float(np.sum(w**2 * p_h * (1 - p_h) / n))
+    n_eff = p * (1 - p) / var if var > 0 else n.sum()
+    low, high = wilson(np.array([p * n_eff]), np.array([n_eff]), Z_95)
+    return p, float(low[0]), float(high[0])
+
+
+def stratified_shares(certified: pd.DataFrame) -> dict[str, tuple[float, float, float]]:
+    """Share of each proof of `certified` (one domain: any strata), with its 95 % interval,
+    weighted by the strata (set, h_mm) sizes in column stratum_caged."""
+    strata = certified.groupby(["set", "h_mm"], sort=False)
+    size = strata["stratum_caged"].first().to_numpy()
+    n = strata.size().to_numpy()
+    return {
+        p: _stratified(strata["proof"].agg(lambda s, p=p: (s == p).sum()).to_numpy(), n, size)
+        for p in PROOFS
+    }
 
 
 def certified_shares(certified: pd.DataFrame) -> pd.DataFrame:
     """Per set (and pooled, set 'all') and row h (h_mm NaN: every row), the number certified,
-    the count and share of each proof, and the Wilson 95 % interval of the share of cages.
+    the count and share of each proof and the 95 % interval of each share.
 
-    Columns: set, h_mm, n_certified, n_cage, n_escape, n_undecided, share_cage, share_escape,
-    share_undecided, cage_ci_low, cage_ci_high.
+    A set's row is one stratum (plain Wilson interval); rows pooled over strata (h_mm NaN, or
+    set 'all') weight each stratum by its size (`stratified_shares`).
+
+    Columns: set, h_mm, n_certified, n_cage, n_escape, n_undecided, n_error, share_cage,
+    share_escape, share_undecided, {cage,escape,undecided}_ci_low/_ci_high, median_verdict_ms,
+    max_verdict_ms.
     """
-    both = pd.concat([certified, certified.assign(set=ALL_SETS)], ignore_index=True)
-    parts = [both, both.assign(h_mm=np.nan)]
-    table = pd.concat(parts, ignore_index=True)
-    counts = (
-        table.groupby(["set", "h_mm"], sort=False, dropna=False)["proof"]
-        .value_counts()
-        .unstack(fill_value=0)
-        .reindex(columns=list(PROOFS), fill_value=0)
-    )
-    out = pd.DataFrame({"n_certified": counts.sum(axis=1)})
-    for p in PROOFS:
-        out[f"n_{p}"] = counts[p]
-    for p in PROOFS:
-        out[f"share_{p}"] = out[f"n_{p}"] / out["n_certified"]
-    out["cage_ci_low"], out["cage_ci_high"] = wilson(out["n_cage"], out["n_certified"])
-    return out.reset_index()
+    if "stratum_caged" not in certified:  # one stratum a (set, h): equal weights are exact
+        certified = certified.assign(stratum_caged=1)
+    if "error" not in certified:
+        certified = certified.assign(error="")
+    if "verdict_ms" not in certified:
+        certified = certified.assign(verdict_ms=np.nan)
+    sets = list(dict.fromkeys(certified["set"]))
+    heights = sorted(certified["h_mm"].unique())
+    rows = []
+    for name in [*sets, ALL_SETS]:
+        in_set = certified if name == ALL_SETS else certified[certified["set"] == name]
+        for h in [*heights, np.nan]:
+            d = in_set if np.isnan(h) else in_set[in_set["h_mm"] == h]
+            if d.empty:
+                continue
+            row = {"set": name, "h_mm": h, "n_certified": len(d)}
+            for p in PROOFS:
+                row[f"n_{p}"] = int((d["proof"] == p).sum())
+            row["n_error"] = int((d["error"].fillna("") != "").sum())
+            for p, (share, low, high) in stratified_shares(d).items():
+                row |= {f"share_{p}": share, f"{p}_ci_low": low, f"{p}_ci_high": high}
+            row["median_verdict_ms"] = float(d["verdict_ms"].median())
+            row["max_verdict_ms"] = float(d["verdict_ms"].max())
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def write_certified(path: str | Path, certified: pd.DataFrame, **metadata) -> None:
+    """Write certified verdicts (parquet, atomic) with `metadata` (version added) under key
+    ``cagepipe.certified``."""
+    table = pa.Table.from_pandas(certified, preserve_index=False)
+    meta = {"version": FORMAT_VERSION, **metadata}
+    table = table.replace_schema_metadata({_METADATA_KEY: json.dumps(meta)})
+    with atomic_path(path) as tmp:
+        pq.write_table(table, tmp)
+
+
+def read_certified(paths: list[str | Path]) -> pd.DataFrame:
+    """Concatenate certified chunk files; a file that is not one of this version is an error."""
+    frames = []
+    for p in paths:
+        try:
+            table = pq.read_table(p)
+        except (OSError, pa.ArrowInvalid) as exc:
+            raise InputFileError(f"{p}: cannot read certified verdicts ({exc})") from None
+        meta = json.loads((table.schema.metadata or {}).get(_METADATA_KEY, b"{}"))
+        if meta.get("version") != FORMAT_VERSION:
+            raise InputFileError(f"{p}: not version-{FORMAT_VERSION} certified verdicts")
+        missing = [c for c in ("set", "h_mm", *CERTIFIED_COLUMNS) if c not in table.column_names]
+        if missing:
+            raise InputFileError(f"{p}: certified verdicts lack columns {missing}")
+        frames.append(table.to_pandas())
+    if not frames:
+        raise InputFileError("no certified verdict files given")
+    frames = [f for f in frames if len(f)] or frames[:1]
+    return pd.concat(frames, ignore_index=True)
 
 
 def certify_file(
@@ -143,33 +301,50 @@ def certify_file(
     shape_paths: list[str | Path],
     formations_path: str | Path,
     out: str | Path,
-    tables_dir: str | Path,
     *,
     per_set: int,
     seed: int,
+    chunk: int = 0,
+    chunk_size: int | None = None,
     supersample: int = 3,
-) -> pd.DataFrame:
-    """`sample_caged` of the shards, `certify_sample` on the grid and n_b the shards carry;
-    writes the certified verdicts at `out` (parquet) and `certified_shares` into `tables_dir`.
-    Returns the shares table."""
+    refinement: Refinement = PROOF_ONLY,
+) -> dict:
+    """Chunk `chunk` (of `chunk_size` verdicts a set; None: the whole sample) of the seeded
+    sample of the shards' caged verdicts, certified on the grid and n_b the shards carry;
+    written at `out` (parquet). Returns a JSON-ready summary: verdicts, proofs, seconds."""
     from cagepipe.shapes.io import read_shape_set
     from cagepipe.study.formations import read_formations
     from cagepipe.study.shards import read_results, read_shard_metadata
-    from cagepipe.study.tables import write_tables
 
     grid, n_b = read_shard_metadata(shard_paths[0])
     _, finger_radius, _ = read_formations(formations_path)
     sample = sample_caged(read_results(shard_paths), per_set=per_set, seed=seed)
+    size = chunk_size or max(len(sample), 1)
+    part = sample_chunk(sample, chunk=chunk, chunk_size=size)
+    start = time.perf_counter()
     certified = certify_sample(
-        sample,
+        part,
         [read_shape_set(p) for p in shape_paths],
         finger_radius_mm=finger_radius,
         grid=grid,
         n_b=n_b,
         supersample=supersample,
+        refinement=refinement,
     )
-    with atomic_path(out) as tmp:
-        certified.to_parquet(tmp, index=False)
-    shares = certified_shares(certified)
-    write_tables({"certified_shares": shares}, tables_dir)
-    return shares
+    seconds = time.perf_counter() - start
+    write_certified(
+        out,
+        certified,
+        grid=grid.describe(),
+        n_b=n_b,
+        per_set=per_set,
+        seed=seed,
+        chunk=chunk,
+        chunk_size=size,
+    )
+    return {
+        "verdicts": len(certified),
+        **{p: int((certified["proof"] == p).sum()) for p in PROOFS},
+        "errors": int((certified["error"] != "").sum()),
+        "seconds": round(seconds, 3),
+    }

@@ -78,9 +78,12 @@ def claims(
     out = []
 
     def claim(
-        key: str, text: str, ok: bool | None, measured: str, sample: str = study_sample
+        key: str, text: str, ok: bool | str | None, measured: str, sample: str = study_sample
     ) -> None:
-        verdict = "not tested" if ok is None else "reproduced" if ok else "not reproduced"
+        if isinstance(ok, str):
+            verdict = ok
+        else:
+            verdict = "not tested" if ok is None else "reproduced" if ok else "not reproduced"
         out.append(
             {
                 "claim": key,
@@ -125,6 +128,8 @@ def claims(
         claim(*tiny_or_thin_claim(study["failure_sizes"]))
     if "certified_shares" in study:
         claim(*proven_cage_claim(study["certified_shares"]))
+    if "certified_basic_rate" in study:
+        claim(*certified_basic_claim(study["certified_basic_rate"]))
     pooled_rows = rows[rows["set"] == ALL_SETS].sort_values("h_mm")
     heights = list(pooled_rows["h_mm"])
     best_h = float(pooled_rows.loc[pooled_rows["best"], "h_mm"].iloc[0])
@@ -150,6 +155,11 @@ def claims(
         f"{p['band_h_over_D_low']:.3f}..{p['band_h_over_D_high']:.3f}",
         sweep_sample,
     )
+    if "certified_shares" in study and "sweep_fixed_h" in sweep:
+        claim(
+            *certified_ratio_claim(sweep["sweep_fixed_h"], study["certified_shares"]),
+            f"{sweep_sample}; {_certified_sample(study['certified_shares'])}",
+        )
     simplified = comp[comp["design"].str.startswith("simplified")].set_index("set")
     squares = comp[comp["design"].str.startswith("Fig. 1(d)")].set_index("set")
     if len(squares):
@@ -195,6 +205,98 @@ def proven_cage_claim(shares: pd.DataFrame) -> tuple[str, str, bool | None, str,
         "; ".join(parts),
         _sample("certified", counts, unit="verdicts"),
     )
+
+
+UNDETERMINED = "undetermined"
+"""Verdict of a certified claim whose bounds disagree: it holds when the undecided verdicts are
+cages and fails when they are escapes."""
+
+
+def _bounded(holds_low: bool, holds_high: bool) -> str:
+    """Verdict from the claim evaluated with undecided verdicts as escapes (low) and as cages
+    (high)."""
+    if holds_low and holds_high:
+        return "reproduced"
+    if not holds_low and not holds_high:
+        return "not reproduced"
+    return UNDETERMINED
+
+
+def _certified_sample(shares: pd.DataFrame) -> str:
+    """'certified: 500 verdicts per set (2000)' of a ``certified_shares`` table."""
+    every_row = shares[shares["h_mm"].isna() & (shares["set"] != ALL_SETS)].set_index("set")
+    return _sample("certified", every_row["n_certified"], unit="verdicts")
+
+
+def certified_basic_claim(rates: pd.DataFrame) -> tuple[str, str, bool | str | None, str, str]:
+    """(key, paper, verdict, measured, sample) of the basic design's 90 % claim on the certified
+    rate (``certified_basic_rate``, `cagepipe.study.certified_rates`): checked with undecided
+    verdicts as escapes (certified_rate) and as cages (certified_rate_upper); "undetermined"
+    when the two disagree, None when a set has no certified verdict."""
+    t = rates.set_index("set")
+    sets = [s for s in t.index if s != ALL_SETS]
+    low, high = t.loc[sets, "certified_rate"], t.loc[sets, "certified_rate_upper"]
+    ok = (
+        None
+        if low.isna().any()
+        else _bounded(bool((low > BAR_RATE).all()), bool((high > BAR_RATE).all()))
+    )
+    measured = "; ".join(
+        f"{s} plain {_pct(r['rate'])}, certified {_pct(r['certified_rate'])} "
+        f"[{100 * r['certified_ci_low']:.1f}, {100 * r['certified_ci_high']:.1f}] "
+        f"(undecided as cages {_pct(r['certified_rate_upper'])})"
+        for s, r in t.loc[[*sets, ALL_SETS]].iterrows()
+    )
+    sample = (
+        f"{_sample('study', t.loc[sets, 'n_shapes'])}; "
+        f"{_sample('certified', t.loc[sets, 'n_certified'], unit='verdicts')}"
+    )
+    return (
+        "basic_design_above_90_certified",
+        "the basic design cages more than 90 % of every set, with the certified rate (plain "
+        "rate × the set's proven-cage share)",
+        ok,
+        measured,
+        sample,
+    )
+
+
+def certified_ratio_claim(
+    fixed_h: pd.DataFrame, shares: pd.DataFrame
+) -> tuple[str, str, bool | str | None, str]:
+    """(key, paper, verdict, measured) of the 8:3 claim on certified rates: the sweep's pooled
+    one-actuator rate (``sweep_fixed_h``) at each h the certified sample has a row for, times
+    that row's pooled proven-cage share (``certified_shares``). h = 3D/8 holds when it lies
+    within `BAND_POINTS` of the best such h, checked with undecided verdicts as escapes (every
+    h at its low bound) and as cages (every h at its high bound); None when h = 3D/8 is not
+    among the certified rows."""
+    pooled = fixed_h[fixed_h["set"] == ALL_SETS].set_index("h_mm")
+    rows = shares[(shares["set"] == ALL_SETS) & shares["h_mm"].notna()].set_index("h_mm")
+    heights = [h for h in rows.index if h in pooled.index]
+    text = (
+        "the best fixed distance is h = 3D/8, with certified rates (the sweep's one-actuator "
+        "rate at each h of the basic rows, times that row's proven-cage share)"
+    )
+    third = [h for h in heights if abs(pooled.loc[h, "h_over_D"] - 3 / 8) < 1e-9]
+    if not third:
+        return "ratio_8_to_3_certified", text, None, "h = 3D/8 is not a row of the certified sample"
+    rate = pooled.loc[heights, "rate"]
+    low = rate * rows.loc[heights, "share_cage"]
+    high = rate * (rows.loc[heights, "share_cage"] + rows.loc[heights, "share_undecided"])
+    h38 = third[0]
+    measured = "; ".join(
+        f"h {h:g}: plain {_pct(rate[h])}, certified {_pct(low[h])}..{_pct(high[h])}"
+        for h in heights
+    )
+    measured += (
+        f"; best certified h = {low.idxmax():g} mm (undecided as escapes), "
+        f"{high.idxmax():g} mm (as cages)"
+    )
+    ok = _bounded(
+        bool(low[h38] >= low.max() - BAND_POINTS - 1e-12),
+        bool(high[h38] >= high.max() - BAND_POINTS - 1e-12),
+    )
+    return "ratio_8_to_3_certified", text, ok, measured
 
 
 def tiny_or_thin_claim(sizes: pd.DataFrame) -> tuple[str, str, bool | None, str]:
@@ -267,9 +369,11 @@ def claims_file(
     tables = {n: read_table(study_tables, n) for n in names}
     if (Path(study_tables) / "failure_sizes.parquet").exists():
         tables["failure_sizes"] = read_table(study_tables, "failure_sizes")
-    if certified_tables is not None:
-        tables["certified_shares"] = read_table(certified_tables, "certified_shares")
     sweep = {"sweep_optimum": read_table(sweep_tables, "sweep_optimum")}
+    if certified_tables is not None:
+        for name in ("certified_shares", "certified_basic_rate"):
+            tables[name] = read_table(certified_tables, name)
+        sweep["sweep_fixed_h"] = read_table(sweep_tables, "sweep_fixed_h")
     _, _, diameter = read_formations(formations_path)
     # the sweep's design is the name of its result folder (results/study/{design}/tables)
     design = Path(sweep_tables).resolve().parent.name

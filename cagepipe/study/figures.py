@@ -41,24 +41,72 @@ def _finish_bars(
     _save(fig, path)
 
 
-def _errors(df: pd.DataFrame) -> np.ndarray:
-    errors = np.vstack([df["rate"] - df["ci_low"], df["ci_high"] - df["rate"]])
-    return 100 * np.clip(errors.astype(np.float64), 0, None)  # no negative rounding noise
+def _errors(df: pd.DataFrame, column: str = "rate", interval: str = "ci") -> np.ndarray:
+    """Error bars (2, N) in percent of `column` with bounds {interval}_low / {interval}_high."""
+    rate = df[column]
+    errors = np.vstack([rate - df[f"{interval}_low"], df[f"{interval}_high"] - rate])
+    return 100 * np.clip(np.nan_to_num(errors.astype(np.float64)), 0, None)  # no rounding noise
+
+
+def _has_certified(df: pd.DataFrame) -> bool:
+    """Whether a rate table carries the certified rate (`cagepipe.study.certified_rates`)."""
+    return "certified_rate" in df.columns
+
+
+def _certified_bars(ax, x: np.ndarray, df: pd.DataFrame, width: float, **kw) -> None:
+    """The certified rate as hatched bars at `x` with their intervals, and the rate with
+    undecided verdicts counted as cages as a black tick above each bar."""
+    ax.bar(
+        x,
+        100 * df["certified_rate"].fillna(0),
+        width,
+        yerr=_errors(df, "certified_rate", "certified_ci"),
+        capsize=2,
+        hatch="///",
+        edgecolor="black",
+        linewidth=0.5,
+        **kw,
+    )
+    ax.scatter(x, 100 * df["certified_rate_upper"], marker="_", s=80, color="black", zorder=3)
 
 
 def basic_rate_figure(basic_rate: pd.DataFrame, path: str | Path) -> None:
-    """Fig. 8: rate of the basic design (caged by any formation) per set."""
+    """Fig. 8: rate of the basic design (caged by any formation) per set; with the certified
+    columns, the certified rate beside it (hatched; tick: undecided verdicts as cages)."""
     fig, ax = _figure((6, 3.5))
     x = np.arange(len(basic_rate))
-    ax.bar(x, 100 * basic_rate["rate"], yerr=_errors(basic_rate), capsize=4, color="tab:blue")
-    for xi, r in zip(x, basic_rate["rate"], strict=True):
+    certified = _has_certified(basic_rate)
+    width = 0.4 if certified else 0.8
+    xp = x - width / 2 if certified else x
+    ax.bar(
+        xp,
+        100 * basic_rate["rate"],
+        width,
+        yerr=_errors(basic_rate),
+        capsize=4,
+        color="tab:blue",
+        label="plain rule",
+    )
+    for xi, r in zip(xp, basic_rate["rate"], strict=True):
         ax.text(xi, 100 * r + 1, f"{100 * r:.1f}", ha="center", va="bottom", fontsize=8)
+    if certified:
+        xc = x + width / 2
+        _certified_bars(ax, xc, basic_rate, width, color="tab:cyan", label="certified")
+        for xi, r in zip(xc, basic_rate["certified_rate"], strict=True):
+            if np.isfinite(r):
+                ax.text(xi, 100 * r + 1, f"{100 * r:.1f}", ha="center", va="bottom", fontsize=8)
     ax.axhline(90, color="grey", ls="--", lw=1, label="90 %")
     ax.set_xticks(x, basic_rate["set"])
     ax.set_ylim(0, 105)
     ax.set_ylabel("caged by the basic design (%)")
-    ax.set_title("Fig. 8: basic design, Wilson 95 % intervals")
-    ax.legend(loc="lower right")
+    title = "Fig. 8: basic design, Wilson 95 % intervals"
+    if certified:
+        title = "Fig. 8: basic design, plain and certified rate (tick: undecided as cages)"
+    ax.set_title(title, fontsize=9 if certified else None)
+    if certified:
+        ax.legend(fontsize=7, ncols=3, loc="upper center", bbox_to_anchor=(0.5, -0.1))
+    else:
+        ax.legend(loc="lower right")
     _save(fig, path)
 
 
@@ -148,45 +196,62 @@ def failure_sizes_figure(
 
 
 def rows_figure(row_rate: pd.DataFrame, path: str | Path) -> None:
-    """Fig. 9-10: rate of each row (fixed h, w free) per set; the best row of a set starred."""
+    """Fig. 9-10: rate of each row (fixed h, w free) per set; the best row of a set starred.
+    With the certified columns, each row's certified rate as a hatched bar inside its bar."""
     sets = list(dict.fromkeys(row_rate["set"]))
     heights = sorted(row_rate["h_mm"].unique())
     width = 0.8 / len(heights)
+    certified = _has_certified(row_rate)
     fig, ax = _figure((7, 3.5))
     for k, h in enumerate(heights):
         d = row_rate[row_rate["h_mm"] == h].set_index("set").loc[sets]
         x = np.arange(len(sets)) + (k - (len(heights) - 1) / 2) * width
-        ax.bar(x, 100 * d["rate"], width, yerr=_errors(d), capsize=2, label=f"h = {h:g} mm")
+        bars = ax.bar(x, 100 * d["rate"], width, yerr=_errors(d), capsize=2, label=f"h = {h:g} mm")
+        if certified:
+            colour = bars.patches[0].get_facecolor()
+            _certified_bars(ax, x, d, width * 0.55, color=colour, alpha=0.6)
         for xi, r, best in zip(x, d["rate"], d["best"], strict=True):
             if best:
                 ax.text(xi, 100 * r + 2, "*", ha="center", fontsize=12)
-    _finish_bars(
-        fig,
-        ax,
-        sets,
-        "caged by the row (%)",
-        "Fig. 9-10: rate per row (fixed h, any w); * best row",
-        len(heights),
-        path,
-    )
+    title = "Fig. 9-10: rate per row (fixed h, any w); * best row"
+    if certified:
+        ax.bar([np.nan], [np.nan], hatch="///", color="white", edgecolor="black", label="certified")
+        title = "Fig. 9-10: rate per row (any w), plain and certified (hatched; tick: undecided)"
+    _finish_bars(fig, ax, sets, "caged by the row (%)", title, len(heights) + certified, path)
 
 
 def formations_figure(formation_rate: pd.DataFrame, path: str | Path) -> None:
-    """Fig. 11: rate of each basic formation, a grid of circles (area ∝ rate) per set."""
+    """Fig. 11: rate of each basic formation, a grid of circles (area ∝ rate) per set; with the
+    certified columns, a dark inner circle (area ∝ certified rate) and both numbers."""
     basic = formation_rate[formation_rate["kind"] == "basic"]
     sets = list(dict.fromkeys(basic["set"]))
+    certified = _has_certified(basic)
     fig, axes = _figure((3.2 * len(sets), 3), 1, len(sets), squeeze=False)
     for ax, name in zip(axes[0], sets, strict=True):
         d = basic[basic["set"] == name]
         ax.scatter(d["w_mm"], d["h_mm"], s=600 * d["rate"], color="tab:green", alpha=0.6)
+        if certified:
+            ax.scatter(
+                d["w_mm"], d["h_mm"], s=600 * d["certified_rate"], color="darkgreen", alpha=0.7
+            )
         for r in d.itertuples():
-            ax.text(r.w_mm, r.h_mm, f"{100 * r.rate:.0f}", ha="center", va="center", fontsize=7)
+            label = f"{100 * r.rate:.0f}"
+            if certified:
+                c = r.certified_rate
+                label += "\n" + (f"{100 * c:.0f}" if np.isfinite(c) else "–")
+            ax.text(r.w_mm, r.h_mm, label, ha="center", va="center", fontsize=6 if certified else 7)
         ax.set_title(name, fontsize=9)
         ax.set_xlabel("w (mm)")
         ax.set_xlim(d["w_mm"].min() - 10, d["w_mm"].max() + 10)
         ax.set_ylim(d["h_mm"].min() - 7, d["h_mm"].max() + 7)
     axes[0, 0].set_ylabel("h (mm)")
-    fig.suptitle("Fig. 11: rate per formation (%)", fontsize=10)
+    title = "Fig. 11: rate per formation (%)"
+    if certified:
+        title = (
+            "Fig. 11: rate per formation (%), plain (light, upper number) and certified "
+            "(dark, lower number; – : too few sampled verdicts)"
+        )
+    fig.suptitle(title, fontsize=10 if not certified else 9)
     _save(fig, path)
 
 
@@ -278,6 +343,17 @@ def study_figures(
         read_table(tables, "failure_sizes"),
         out / "fig08_failure_sizes.png",
     )
+
+
+def certified_figures(tables: str | Path, out_dir: str | Path) -> None:
+    """Fig. 8 (basic design), Fig. 9-10 (rows) and Fig. 11 (formations) with the plain and the
+    certified rate, from the certified tables folder (`cagepipe.study.certified_rates`)."""
+    from cagepipe.study.tables import read_table
+
+    out = Path(out_dir)
+    basic_rate_figure(read_table(tables, "certified_basic_rate"), out / "fig08_basic_rate.png")
+    rows_figure(read_table(tables, "certified_row_rate"), out / "fig09_10_rows.png")
+    formations_figure(read_table(tables, "certified_formation_rate"), out / "fig11_formations.png")
 
 
 def sweep_figures(tables: str | Path, out_dir: str | Path) -> None:

@@ -71,6 +71,8 @@ class StudyOptions:
         Caged verdicts per set certified (target ``certified``), stratified by row h.
     certify_seed : int
         Seed of that sample.
+    certify_per_chunk : int
+        Verdicts of a set's sample per certification job.
     sweep : SweepOptions
     """
 
@@ -82,6 +84,7 @@ class StudyOptions:
     failure_examples: int = 4
     certify_per_set: int = 500
     certify_seed: int = 0
+    certify_per_chunk: int = 50
     sweep: SweepOptions = field(default_factory=SweepOptions)
 
     def __post_init__(self) -> None:
@@ -95,6 +98,8 @@ class StudyOptions:
         require(self.shapes_per_shard >= 1, f"{s}.shapes_per_shard", self.shapes_per_shard, ">= 1")
         require(self.failure_examples >= 0, f"{s}.failure_examples", self.failure_examples, ">= 0")
         require(self.certify_per_set >= 1, f"{s}.certify_per_set", self.certify_per_set, ">= 1")
+        chunk = self.certify_per_chunk
+        require(chunk >= 1, f"{s}.certify_per_chunk", chunk, ">= 1")
 
     def formations(self, design: str) -> list[StudyFormation]:
         """The formations of `design` ('study', 'sweep' or 'sweep_full')."""

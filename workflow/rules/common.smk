@@ -52,6 +52,7 @@ wildcard_constraints:
     group="[abc]",
     shape_set="random_[abc]|mpeg7",
     shard=r"\d+",
+    chunk=r"\d+",
     capture=r"[A-Za-z0-9_.\-]+",
     item=r"(demo-|random_[abc]-|mpeg7_)[A-Za-z0-9_]+",
 
@@ -162,19 +163,30 @@ def table_shapes_arg(wildcards, input):
     return "--shapes " + " ".join(input.shapes) if input.shapes else ""
 
 
+def certified_chunks():
+    """Chunk files of the certified sample: every set x chunk of study.certify_per_chunk of
+    its study.certify_per_set verdicts (a chunk past a set's caged verdicts is empty)."""
+    st = config["study"]
+    chunks = _shards(st["certify_per_set"], st["certify_per_chunk"])
+    return [f"results/study/certified/{s}/{k}.parquet" for s in SHAPE_SETS for k in chunks]
+
+
 def claims_inputs(design):
-    """Input function of the extra inputs of a claims file: the certified sample's shares for
+    """Input function of the extra inputs of a claims file: the certified sample's tables for
     the full sweep's claims (the claims at full strength); none for the default run's."""
     extra = {}
     if design == "sweep_full":
-        extra["certified"] = "results/study/certified/tables/certified_shares.parquet"
+        extra["certified"] = [
+            f"results/study/certified/tables/{t}.parquet"
+            for t in ("certified_shares", "certified_basic_rate")
+        ]
     return lambda wildcards: extra
 
 
 def certified_tables_arg(wildcards, input):
     """`--certified-tables` with the certified sample's table folder, when a claims input."""
     if "certified" in input.keys():
-        return f"--certified-tables {os.path.dirname(input.certified)}"
+        return f"--certified-tables {os.path.dirname(input.certified[0])}"
     return ""
 
 
@@ -193,6 +205,9 @@ STUDY_FIGURES = ["fig08_basic_rate", "fig08_failures", "fig08_failure_sizes", "f
 SWEEP_TABLES = ["sweep_rate", "sweep_fixed_h", "sweep_optimum"]
 SWEEP_FIGURES = ["sweep_heatmap", "sweep_fixed_h"]
 DESIGN_TABLES = {"study": STUDY_TABLES, "sweep": SWEEP_TABLES, "sweep_full": SWEEP_TABLES}
+CERTIFIED_TABLES = ["certified_shares", "certified_basic_rate", "certified_row_rate",
+                    "certified_formation_rate"]
+CERTIFIED_FIGURES = ["fig08_basic_rate", "fig09_10_rows", "fig11_formations"]
 
 
 def study_targets():
@@ -208,6 +223,13 @@ def sweep_targets():
     """Outputs of target `sweep`: the sweep's tables and figures."""
     files = [f"results/study/sweep/tables/{t}.csv" for t in SWEEP_TABLES]
     return files + [f"results/study/sweep/figures/{f}.png" for f in SWEEP_FIGURES]
+
+
+def certified_targets():
+    """Outputs of target `certified`: the joined verdicts, their tables and figures."""
+    files = ["results/study/certified/verdicts.parquet"]
+    files += [f"results/study/certified/tables/{t}.csv" for t in CERTIFIED_TABLES]
+    return files + [f"results/study/certified/figures/{f}.png" for f in CERTIFIED_FIGURES]
 
 
 def sweep_full_targets():

@@ -188,29 +188,84 @@ for design, claims_path in (
             "--out {output.md} > {log} 2>&1"
 
 
-# Not in rule all: about a second of CPU per certification (tens of seconds at worst).
-rule study_certified:
+# Not in rule all: the certified sample, a job per set and chunk of its seeded stratified sample
+# (study.certify_per_chunk verdicts; about a second of CPU a verdict, tens of seconds at worst).
+rule study_certified_chunk:
     input:
-        shards=study_shards(),
-        shapes=expand("results/shapes/{shape_set}.parquet", shape_set=SHAPE_SETS),
+        shards=study_set_shards,
+        shapes="results/shapes/{shape_set}.parquet",
         formations="results/study/formations.json",
     output:
-        certified="results/study/certified/verdicts.parquet",
-        csv="results/study/certified/tables/certified_shares.csv",
-        parquet="results/study/certified/tables/certified_shares.parquet",
+        "results/study/certified/{shape_set}/{chunk}.parquet",
     log:
-        "logs/study_certified/study.log",
+        "logs/study_certified_chunk/{shape_set}/{chunk}.log",
     benchmark:
-        "results/benchmarks/study_certified/study.tsv"
+        "results/benchmarks/study_certified_chunk/{shape_set}/{chunk}.tsv"
     params:
-        folder=lambda wildcards, output: os.path.dirname(output.csv),
         options=shlex.quote(stage_options("study", "grid")),
     conda:
         "../envs/cagepipe.yaml"
     shell:
         "python -m cagepipe study certify --shards {input.shards} --shapes {input.shapes} "
         "--formations {input.formations} --options {params.options} "
-        "--out {output.certified} --tables-dir {params.folder} > {log} 2>&1"
+        "--chunk {wildcards.chunk} --out {output} > {log} 2>&1"
+
+
+rule study_certified_tables:
+    input:
+        chunks=certified_chunks(),
+        study=rules.study_tables.output.parquet,
+    output:
+        verdicts="results/study/certified/verdicts.parquet",
+        csv=expand("results/study/certified/tables/{table}.csv", table=CERTIFIED_TABLES),
+        parquet=expand("results/study/certified/tables/{table}.parquet", table=CERTIFIED_TABLES),
+    log:
+        "logs/study_certified_tables/study.log",
+    benchmark:
+        "results/benchmarks/study_certified_tables/study.tsv"
+    params:
+        study=lambda wildcards, input: os.path.dirname(input.study[0]),
+        folder=lambda wildcards, output: os.path.dirname(output.csv[0]),
+    conda:
+        "../envs/cagepipe.yaml"
+    shell:
+        "python -m cagepipe study certified-tables --verdicts {input.chunks} "
+        "--study-tables {params.study} --out {output.verdicts} --tables-dir {params.folder} "
+        "> {log} 2>&1"
+
+
+rule study_certified_figures:
+    input:
+        tables=rules.study_certified_tables.output.parquet,
+        formations="results/study/formations.json",
+    output:
+        report(
+            "results/study/certified/figures/fig08_basic_rate.png",
+            caption="../report/certified_figures.rst",
+            category="Certified sample",
+        ),
+        report(
+            "results/study/certified/figures/fig09_10_rows.png",
+            caption="../report/certified_figures.rst",
+            category="Certified sample",
+        ),
+        report(
+            "results/study/certified/figures/fig11_formations.png",
+            caption="../report/certified_figures.rst",
+            category="Certified sample",
+        ),
+    log:
+        "logs/study_certified_figures/study.log",
+    benchmark:
+        "results/benchmarks/study_certified_figures/study.tsv"
+    params:
+        tables=lambda wildcards, input: os.path.dirname(input.tables[0]),
+        folder=lambda wildcards, output: os.path.dirname(output[0]),
+    conda:
+        "../envs/cagepipe.yaml"
+    shell:
+        "python -m cagepipe study figures --certified --tables {params.tables} "
+        "--formations {input.formations} --out-dir {params.folder} > {log} 2>&1"
 
 
 rule study_rerun:
@@ -254,7 +309,7 @@ rule claims:
 
 rule certified:
     input:
-        rules.study_certified.output,
+        certified_targets(),
 
 
 # Not in rule all: 922,500 tests (225 formations x 4100 shapes).

@@ -139,6 +139,11 @@ properties:
         minimum: 1
         default: 500
       certify_seed: {type: integer, default: 0, description: seed of the certified sample}
+      certify_per_chunk:
+        description: verdicts of a set's certified sample per job (study_certified_chunk)
+        type: integer
+        minimum: 1
+        default: 50
       sweep:
         description: the fine sweep of w and h (target sweep)
         type: object

@@ -30,6 +30,9 @@ set-resources:
   sweep_full_shard: # 100 shapes x 225 formations: 70-110 s and 0.4 GB on the shared 2-core box
     runtime: 30
     mem_mb: 2000
+  study_certified_chunk: # 50 verdicts: about a second each, the worst tens of seconds (shared box)
+    runtime: 30
+    mem_mb: 2000
   study_rerun: # not measured (the small config runs without Rerun); generous
     runtime: 30
     mem_mb: 4000
