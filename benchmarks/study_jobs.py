@@ -1,13 +1,17 @@
-"""Print what the shard jobs of a study design cost, from a finished run's own records.
+"""Print what the shard jobs of a study design, and the certified sample, cost, from a finished
+run's own records.
 
 Reads the JSON summary each `cagepipe study run` job prints into logs/{design}_shard/ (tests,
 seconds inside the job) and Snakemake's benchmark TSVs in results/benchmarks/{design}_shard/
-(wall seconds, mean CPU load of the job in %), and prints their totals: the number of shards
-and tests, the summed job wall time, tests per second per job, and the jobs' mean CPU share
-(below 100 % when other work shared the cores). The design's wall time is the `time` of the
-Snakemake run itself (README).
+(wall seconds, CPU seconds, mean CPU load of the job in %), and prints their totals: the number
+of shards and tests, the summed job wall and CPU time, tests per second per job, and the jobs'
+mean CPU share (below 100 % when other work shared the cores). For `certified` it reads the
+joined verdicts (results/study/certified/verdicts.parquet: each verdict's wall time) and the
+chunk jobs' TSVs (results/benchmarks/study_certified_chunk/). The wall time of a target is the
+`time` of the Snakemake run itself (README).
 
-    .venv/bin/python benchmarks/study_jobs.py [DESIGN ...]     # default: study sweep sweep_full
+    .venv/bin/python benchmarks/study_jobs.py [DESIGN ...]
+    # default: study sweep sweep_full certified
 """
 
 from __future__ import annotations
@@ -19,7 +23,44 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-for design in sys.argv[1:] or ["study", "sweep", "sweep_full"]:
+
+def _benchmarks(rule: str) -> pd.DataFrame:
+    tsvs = sorted(Path("results", "benchmarks", rule).glob("*/*.tsv"))
+    return pd.concat([pd.read_csv(t, sep="\t") for t in tsvs]) if tsvs else pd.DataFrame()
+
+
+def _snakemake_line(bench: pd.DataFrame) -> str:
+    if not len(bench):
+        return ""
+    return (
+        f"; Snakemake: {len(bench)} jobs, {bench['s'].sum() / 60:.1f} job-minutes wall, "
+        f"{bench['cpu_time'].sum() / 60:.1f} CPU-minutes, mean CPU share "
+        f"{bench['mean_load'].mean():.0f} %"
+    )
+
+
+def certified_line() -> str:
+    path = Path("results", "study", "certified", "verdicts.parquet")
+    if not path.exists():
+        return f"certified: no {path}"
+    v = pd.read_parquet(path)
+    ms = v["verdict_ms"]
+    proofs = v["proof"].value_counts().reindex(["cage", "escape", "undecided"], fill_value=0)
+    slowest = v.loc[ms.idxmax()]
+    line = (
+        f"certified: {len(v)} verdicts ({', '.join(f'{p} {n}' for p, n in proofs.items())}; "
+        f"{int((v['error'].fillna('') != '').sum())} errors); per verdict median "
+        f"{ms.median() / 1000:.2f} s, p90 {ms.quantile(0.9) / 1000:.2f} s, max "
+        f"{ms.max() / 1000:.1f} s ({slowest['set']} {slowest['shape_id']} "
+        f"{slowest['formation_id']}), sum {ms.sum() / 60000:.1f} job-minutes"
+    )
+    return line + _snakemake_line(_benchmarks("study_certified_chunk"))
+
+
+for design in sys.argv[1:] or ["study", "sweep", "sweep_full", "certified"]:
+    if design == "certified":
+        print(certified_line())
+        continue
     logs = sorted(Path("logs", f"{design}_shard").glob("*/*.log"))
     summaries = []
     for log in logs:
@@ -29,8 +70,6 @@ for design in sys.argv[1:] or ["study", "sweep", "sweep_full"]:
     if not summaries:
         print(f"{design}: no finished shard logs under logs/{design}_shard/")
         continue
-    tsvs = sorted(Path("results", "benchmarks", f"{design}_shard").glob("*/*.tsv"))
-    bench = pd.concat([pd.read_csv(t, sep="\t") for t in tsvs]) if tsvs else pd.DataFrame()
     tests = sum(s["tests"] for s in summaries)
     inside = sum(s["seconds"] for s in summaries)
     rate = np.median([s["tests_per_s"] for s in summaries])
@@ -39,9 +78,4 @@ for design in sys.argv[1:] or ["study", "sweep", "sweep_full"]:
         f"the jobs, median {rate:.0f} tests/s per job ({1000 / rate:.2f} ms of job time a "
         f"test)"
     )
-    if len(bench):
-        line += (
-            f"; Snakemake: {bench['s'].sum() / 60:.1f} job-minutes wall, mean CPU share "
-            f"{bench['mean_load'].mean():.0f} %"
-        )
-    print(line)
+    print(line + _snakemake_line(_benchmarks(f"{design}_shard")))

@@ -2,8 +2,9 @@
 
 One schema a file kind: ``plan`` (grasp plans), ``polygon`` (perceived polygons), ``shape_set``
 (shape-set metadata), ``study`` (the study's formation list), ``study_shard`` (a shard's
-metadata), ``replay_report`` (a replay's report). Writers and readers both call `check`, so a
-file that breaks its contract is refused where it is made and where it is used.
+metadata), ``study_certified`` (certified verdicts' metadata), ``replay_report`` (a replay's
+report). Writers and readers both call `check`, so a file that breaks its contract is refused
+where it is made and where it is used.
 """
 
 from __future__ import annotations
@@ -16,7 +17,15 @@ import yaml
 
 from cagepipe.errors import CagepipeError, InputFileError
 
-NAMES = ("plan", "polygon", "shape_set", "study", "study_shard", "replay_report")
+NAMES = (
+    "plan",
+    "polygon",
+    "shape_set",
+    "study",
+    "study_shard",
+    "study_certified",
+    "replay_report",
+)
 
 
 @functools.cache

@@ -2,8 +2,10 @@
 
 Modules in pipeline order: `formations` (the designs and their file), `shards` (caging tests of
 a chunk of shapes and the shard file), `tables` (rates), `sizes` (caged against uncaged shape
-sizes), `claims` (the paper's claims), `summary` (what the viewer shows), `figures` (PNG,
-imports matplotlib: not re-exported here).
+sizes), `certified` (the certified sample of the caged verdicts) and `certified_rates` (the
+certified rate next to the plain one; both load the certifier's kernels: not re-exported here),
+`claims` (the paper's claims), `summary` (what the viewer shows), `figures` (PNG, imports
+matplotlib: not re-exported here).
 """
 
 from cagepipe.stats import Z_95, wilson

@@ -24,6 +24,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from cagepipe import schemas
 from cagepipe.caging.certify import Refinement, certify_verdict
 from cagepipe.caging.cspace import Grid, offline_map
 from cagepipe.caging.regions import cage_test
@@ -270,6 +271,7 @@ def write_certified(path: str | Path, certified: pd.DataFrame, **metadata) -> No
     ``cagepipe.certified``."""
     table = pa.Table.from_pandas(certified, preserve_index=False)
     meta = {"version": FORMAT_VERSION, **metadata}
+    schemas.check(meta, "study_certified", source=f"certified metadata of {path}")
     table = table.replace_schema_metadata({_METADATA_KEY: json.dumps(meta)})
     with atomic_path(path) as tmp:
         pq.write_table(table, tmp)
@@ -286,6 +288,7 @@ def read_certified(paths: list[str | Path]) -> pd.DataFrame:
         meta = json.loads((table.schema.metadata or {}).get(_METADATA_KEY, b"{}"))
         if meta.get("version") != FORMAT_VERSION:
             raise InputFileError(f"{p}: not version-{FORMAT_VERSION} certified verdicts")
+        schemas.check(meta, "study_certified", source=str(p))
         missing = [c for c in ("set", "h_mm", *CERTIFIED_COLUMNS) if c not in table.column_names]
         if missing:
             raise InputFileError(f"{p}: certified verdicts lack columns {missing}")
