@@ -7,10 +7,12 @@ For a design level (the basic design, a row h, a formation) of a set, the certif
 the plain rate (`cagepipe.study.tables`) times the share of that level's sampled caged
 verdicts the certifier proves cages (`cagepipe.study.certified`); undecided verdicts count as
 escapes, and ``certified_rate_upper = rate × (share_cage + share_undecided)`` counts them as
-cages, so the two bracket the rate the certifier could reach. For a formation the product is
-exact in expectation (each caged shape has one verdict); for a row or the basic design a shape
-is caged when any of its formations is, and one real cage among them suffices, so the product
-(each caged shape counted real with the share of a random caged verdict) leans low there.
+cages, so the two bracket the rate the certifier could reach. For a formation the product
+estimates the rate of proven cages (each caged shape has one verdict). For a row or the basic
+design it is an approximation: a shape is caged when any of its formations is, and one real
+cage among them suffices (the product, counting each caged shape real with the share of a
+random caged verdict, leans low), while shapes caged by many formations weigh more in a sample
+of verdicts (which leans either way).
 
 Interval: the product of the bounds of the rate's Wilson interval and the share's interval
 (Wilson; stratified shares at their effective sample size), wider than either alone.

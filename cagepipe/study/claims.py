@@ -62,7 +62,11 @@ def claims(
     (h = 3D/8) best, pooled; h/D = 3/8 inside the sweep's 2-point band of the pooled optimum;
     the best row above the squares in every set; every fixed h with h/D in [1/4, 1/2] above
     90 % in every set (footnote 5: "a value between 4:1 and 2:1 will always do"); "not tested"
-    when the sweep has no h in that range.
+    when the sweep has no h in that range. With the certified sample's tables in `study`
+    (``certified_shares``, ``certified_basic_rate``): no sampled verdict a proven escape
+    (`proven_cage_claim`), and the basic-design and 8:3 claims on certified rates
+    (`certified_basic_claim`, `certified_ratio_claim`; needs ``sweep_fixed_h`` in `sweep`),
+    "undetermined" when they hold with undecided verdicts as cages but not as escapes.
 
     Column ``sample`` names the design whose tables a verdict rests on and its shapes per set
     (the study's tables for the study claims, `sweep_design`'s for the sweep claims).
@@ -361,7 +365,8 @@ def claims_file(
     certified_tables: str | Path | None = None,
 ) -> pd.DataFrame:
     """`claims` of the study's and the sweep's table folders (and, when given, the certified
-    sample's ``certified_shares``), written by `write_claims` at `out`."""
+    sample's ``certified_shares`` and ``certified_basic_rate`` with the sweep's
+    ``sweep_fixed_h``), written by `write_claims` at `out`."""
     from cagepipe.study.formations import read_formations
     from cagepipe.study.tables import read_table
 
