@@ -68,7 +68,8 @@ no collision-free configuration in the region), error (message of a failed certi
 empty), resolution_mm / resolution_deg (box size and Δθ of the level decided at, the floor
 level when undecided), region_volume_mm2_rad (certified free volume of a proven cage),
 escape_gap_mm (narrowest clearance along a proven escape), certify_ms (the certifier's own
-time) and verdict_ms (wall time of the verdict: caging test rerun, seed, certification). Further
+time) and verdict_ms (wall time of the verdict: caging test rerun, seed, certification; the
+formation's off-line map, built once a chunk, aside). Further
 scalar figures the certifier reports (`Certificate.to_json`) are kept under their own names."""
 
 _KNOWN = {
@@ -164,9 +165,9 @@ def certify_sample(
         if shape is None:
             raise InputFileError(f"certified sample: shape {r.shape_id} of {r.set} not found")
         formation = rectangle(r.w_mm, r.h_mm, finger_radius_mm)
-        start = time.perf_counter()
         if r.formation_id not in maps:
             maps[r.formation_id] = offline_map(formation, grid, supersample=supersample)
+        start = time.perf_counter()
         record = {"proof": None, "error": ""}
         try:
             result = cage_test(shape.polygon, maps[r.formation_id], n_b=n_b)
