@@ -4,6 +4,7 @@ a rejection carries the proof that was found."""
 from __future__ import annotations
 
 import functools
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -65,6 +66,20 @@ def test_disk_is_planned_inside_its_analytic_window(radius):
     assert content["certified_resolution_mm"] <= Grid().cell_mm
 
 
+@pytest.mark.parametrize("radius", [22.5, 30.0])
+def test_disk_squeeze_on_the_fine_maps_holds_where_the_four_fingers_touch_it(radius):
+    # the region vanishes once every finger reaches the disk: w = 2 √((R + r_f)² − (h/2)²),
+    # the window's lower end; the hand closes in 2 mm steps, so it is held at the first step
+    # below it, and every width above was a proven cage
+    plan = planned(f"disk_{2 * radius:g}")
+    lo, _ = disk_window(radius)
+    sq = plan.squeeze
+    assert sq.certified and sq.outcome == "held"
+    assert lo - 2.0 < sq.end_width_mm < lo
+    assert (sq.widths_mm[:-1] > lo).all() and (sq.region_boxes[:-1] > 0).all()
+    assert plan.to_json()["grasp_width_mm"] == sq.end_width_mm
+
+
 def test_rectangle_70_by_44_is_planned():
     plan = planned("rectangle_70x44")
     assert plan.verdict == PLANNED, plan.reason
@@ -113,9 +128,6 @@ def test_object_motions_within_the_certified_margins_stay_collision_free(name):
 
 
 RECORDINGS = sorted(Path(__file__).parents[2].joinpath("recordings").glob("*.mcap"))
-# leaks of these two run through passages narrower than the floor's box margins (the known
-# escape from box has gaps of 0.01–0.06 mm): no proof is found at 0.167 mm / 0.31°
-UNDECIDED_TODAY = {"box", "concave_u"}
 
 
 @pytest.fixture(scope="module")
@@ -128,25 +140,38 @@ def recorded_plans():
     return plans
 
 
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(p.stem, marks=pytest.mark.xfail(strict=True, reason="undecided at the floor"))
-        if p.stem in UNDECIDED_TODAY
-        else p.stem
-        for p in RECORDINGS
-    ],
-)
+@pytest.mark.parametrize("name", [p.stem for p in RECORDINGS])
 def test_each_recording_is_planned_or_rejected_with_a_proof_never_undecided(recorded_plans, name):
     plan = recorded_plans[name]
     content = check_plan(plan.to_json(), source=name)
     if plan.verdict == PLANNED:
         assert content["proof"] == CAGE
         assert content["margin_translation_mm"] > 0
+        assert plan.squeeze.certified and content["squeeze"]["outcome"] == "held"
         return
     # rejected: not cageable on the coarse maps, or every candidate disproved
     assert content["proof"] != UNDECIDED, plan.reason
     assert plan.reason.startswith("not safely cageable") or content["proof"] == ESCAPE
+    for c in plan.candidates or []:
+        escape = c.certificate.escape
+        if escape is None:
+            continue
+        # the proof is a path: free on the exact polygon (shapely), densely, and it gets out
+        formation = plan.maps.formation(c.width_index)
+        path = escape.configurations
+        samples = np.concatenate([
+            a + np.linspace(0, 1, 2 + int(
+                (np.hypot(*(b[:2] - a[:2])) + formation.reach_mm * abs(b[2] - a[2]))
+                / max(escape.narrowest_gap_mm, 1e-3)
+            ))[:, None] * (b - a)
+            for a, b in itertools.pairwise(path)
+        ])  # fmt: skip
+        assert collision_free(plan.maps.local_polygon, formation, samples).all(), name
+        local = plan.maps.local_polygon
+        centre = np.array(local.geometry.centroid.coords[0])
+        radius = np.max(np.hypot(*(local.vertices_mm - centre).T))
+        far = radius + formation.reach_mm + formation.finger_radius_mm  # no finger can touch
+        assert np.hypot(*(path[-1, :2] - centre)) > far
 
 
 def test_planned_recordings_have_no_ompl_escape_and_stay_free_within_their_margins(
