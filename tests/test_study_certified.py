@@ -277,3 +277,21 @@ def test_the_proven_cage_claim_fails_on_one_proven_escape_and_names_its_sample()
     proofs.loc[4, "proof"] = "escape"
     _, _, ok, measured, _ = proven_cage_claim(certified_shares(proofs))
     assert ok is False and "mpeg7: cage 66.7 %" in measured and "escape 33.3 %" in measured
+
+
+def test_a_second_pass_with_more_rounds_reruns_only_the_undecided_verdicts(tiny_study):
+    from dataclasses import replace
+
+    from cagepipe import shapes
+    from cagepipe.study.certified import certify_sample
+
+    _, files, results = tiny_study
+    sample = sample_caged(results, per_set=3, seed=1)
+    sets = [shapes.read_shape_set(p) for p in files["shapes"]]
+    kw = {"finger_radius_mm": 0.0, "grid": GRID, "n_b": 25, "refinement": COARSE}
+    first = certify_sample(sample, sets, **kw)
+    again = certify_sample(sample, sets, retry=replace(COARSE, max_rounds=17), **kw)
+    undecided = (first["proof"] == "undecided").to_numpy()
+    assert undecided.any() and not undecided.all()
+    assert (again["passes"] == np.where(undecided, 2, 1)).all()
+    assert again["proof"][~undecided].tolist() == first["proof"][~undecided].tolist()

@@ -111,6 +111,9 @@ def _study_certify(args: argparse.Namespace) -> int:
         chunk=args.chunk,
         chunk_size=None if args.chunk_size == 0 else args.chunk_size or options.certify_per_chunk,
         supersample=g.supersample,
+        retry_rounds=options.certify_retry_rounds
+        if args.retry_rounds is None
+        else args.retry_rounds,
     )
     print(json.dumps(summary))
     return 0
@@ -300,6 +303,13 @@ def _add_study(sub: argparse._SubParsersAction) -> None:
         default=None,
         metavar="N",
         help=f"verdicts per chunk and set (default {d.certify_per_chunk}; 0: the whole sample)",
+    )
+    cert.add_argument(
+        "--retry-rounds",
+        type=int,
+        default=None,
+        metavar="R",
+        help=f"second pass of the undecided verdicts (default {d.certify_retry_rounds}; 0: none)",
     )
     cert.add_argument("--out", required=True, metavar="CHUNK.parquet")
     add_grid_arguments(cert)

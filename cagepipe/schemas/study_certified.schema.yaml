@@ -23,4 +23,5 @@ properties:
   seed: {type: integer, description: seed of the sample}
   chunk: {type: integer, minimum: 0, description: chunk of each set's sample in this file}
   chunk_size: {type: integer, minimum: 1, description: verdicts per chunk and set}
+  retry_rounds: {type: integer, minimum: 0, description: round budget of the second pass (0 none)}
   chunks: {type: integer, minimum: 1, description: chunk files joined (verdicts.parquet only)}

@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import time
 import zlib
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -61,6 +62,7 @@ CERTIFIED_COLUMNS = (
     "escape_gap_mm",
     "certify_ms",
     "verdict_ms",
+    "passes",
 )
 """Columns a certified chunk adds to the sampled shard rows: stratum_caged (caged verdicts of
 the verdict's set and row: the stratum's size), chunk, proof (one of `PROOFS`), seeded (False:
@@ -68,8 +70,9 @@ no collision-free configuration in the region), error (message of a failed certi
 empty), resolution_mm / resolution_deg (box size and Δθ of the level decided at, the floor
 level when undecided), region_volume_mm2_rad (certified free volume of a proven cage),
 escape_gap_mm (narrowest clearance along a proven escape), certify_ms (the certifier's own
-time) and verdict_ms (wall time of the verdict: caging test rerun, seed, certification; the
-formation's off-line map, built once a chunk, aside). Further
+time, of the last pass), verdict_ms (wall time of the verdict: caging test rerun, seed,
+certification passes; the formation's off-line map, built once a chunk, aside) and passes (1,
+or 2 when an undecided verdict was certified again with a larger round budget). Further
 scalar figures the certifier reports (`Certificate.to_json`) are kept under their own names."""
 
 _KNOWN = {
@@ -150,12 +153,15 @@ def certify_sample(
     n_b: int,
     supersample: int = 3,
     refinement: Refinement = PROOF_ONLY,
+    retry: Refinement | None = None,
 ) -> pd.DataFrame:
     """Certify each sampled verdict: `sample` plus the proof columns (`CERTIFIED_COLUMNS`).
 
     The caging test is rerun on `grid` to get the verdict's regions (one off-line map per
-    formation, built once). A verdict the rerun no longer finds caged, or whose certification
-    fails, is recorded as undecided with its message in column error.
+    formation, built once). A verdict left undecided by `refinement` is certified once more
+    with `retry` (a larger round budget), when given; column passes says how many were run,
+    and verdict_ms covers both. A verdict the rerun no longer finds caged, or whose
+    certification fails, is recorded as undecided with its message in column error.
     """
     shapes = {(s.name, shape.id): shape for s in shape_sets for shape in s.shapes}
     maps = {}
@@ -177,6 +183,10 @@ def certify_sample(
                     "and the grid disagree)"
                 )
             fields = certify_verdict(shape.polygon, formation, result, refinement=refinement)
+            record["passes"] = 1
+            if retry is not None and fields["proof"] == "undecided":
+                fields = certify_verdict(shape.polygon, formation, result, refinement=retry)
+                record["passes"] = 2
             record |= {_KNOWN.get(k, k): v for k, v in fields.items() if np.isscalar(v)}
         except _VERDICT_FAILURES as exc:
             record["error"] = f"{type(exc).__name__}: {exc}"
@@ -312,10 +322,13 @@ def certify_file(
     chunk_size: int | None = None,
     supersample: int = 3,
     refinement: Refinement = PROOF_ONLY,
+    retry_rounds: int = 0,
 ) -> dict:
     """Chunk `chunk` (of `chunk_size` verdicts a set; None: the whole sample) of the seeded
-    sample of the shards' caged verdicts, certified on the grid and n_b the shards carry;
-    written at `out` (parquet). Returns a JSON-ready summary: verdicts, proofs, seconds."""
+    sample of the shards' caged verdicts, certified on the grid and n_b the shards carry, the
+    undecided ones again with `retry_rounds` leak refinements when that exceeds the first
+    pass's; written at `out` (parquet). Returns a JSON-ready summary: verdicts, proofs,
+    seconds."""
     from cagepipe.shapes.io import read_shape_set
     from cagepipe.study.formations import read_formations
     from cagepipe.study.shards import read_results, read_shard_metadata
@@ -334,6 +347,9 @@ def certify_file(
         n_b=n_b,
         supersample=supersample,
         refinement=refinement,
+        retry=replace(refinement, max_rounds=retry_rounds)
+        if retry_rounds > refinement.max_rounds
+        else None,
     )
     seconds = time.perf_counter() - start
     write_certified(
@@ -345,10 +361,12 @@ def certify_file(
         seed=seed,
         chunk=chunk,
         chunk_size=size,
+        retry_rounds=retry_rounds,
     )
     return {
         "verdicts": len(certified),
         **{p: int((certified["proof"] == p).sum()) for p in PROOFS},
         "errors": int((certified["error"] != "").sum()),
+        "retried": int((certified["passes"] == 2).sum()),
         "seconds": round(seconds, 3),
     }

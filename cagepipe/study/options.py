@@ -73,6 +73,9 @@ class StudyOptions:
         Seed of that sample.
     certify_per_chunk : int
         Verdicts of a set's sample per certification job.
+    certify_retry_rounds : int
+        Leak refinements of a second pass over the verdicts left undecided by the certifier's
+        default budget (0, or not above the default: no second pass).
     sweep : SweepOptions
     """
 
@@ -85,6 +88,7 @@ class StudyOptions:
     certify_per_set: int = 500
     certify_seed: int = 0
     certify_per_chunk: int = 50
+    certify_retry_rounds: int = 64
     sweep: SweepOptions = field(default_factory=SweepOptions)
 
     def __post_init__(self) -> None:
@@ -100,6 +104,8 @@ class StudyOptions:
         require(self.certify_per_set >= 1, f"{s}.certify_per_set", self.certify_per_set, ">= 1")
         chunk = self.certify_per_chunk
         require(chunk >= 1, f"{s}.certify_per_chunk", chunk, ">= 1")
+        retry = self.certify_retry_rounds
+        require(retry >= 0, f"{s}.certify_retry_rounds", retry, ">= 0")
 
     def formations(self, design: str) -> list[StudyFormation]:
         """The formations of `design` ('study', 'sweep' or 'sweep_full')."""

@@ -144,6 +144,13 @@ properties:
         type: integer
         minimum: 1
         default: 50
+      certify_retry_rounds:
+        description: >
+          leak refinements of a second pass over the certified sample's undecided verdicts
+          (0, or not above the certifier's default of 16: no second pass)
+        type: integer
+        minimum: 0
+        default: 64
       sweep:
         description: the fine sweep of w and h (target sweep)
         type: object
