@@ -28,7 +28,7 @@ study:
   certify_per_set: 500
   certify_seed: 0
   certify_per_chunk: 50
-  certify_retry_rounds: 64
+  certify_retry_rounds: 0
   sweep:
     min_mm: 10
     max_mm: 80

@@ -88,7 +88,7 @@ class StudyOptions:
     certify_per_set: int = 500
     certify_seed: int = 0
     certify_per_chunk: int = 50
-    certify_retry_rounds: int = 64
+    certify_retry_rounds: int = 0
     sweep: SweepOptions = field(default_factory=SweepOptions)
 
     def __post_init__(self) -> None:

@@ -147,10 +147,11 @@ properties:
       certify_retry_rounds:
         description: >
           leak refinements of a second pass over the certified sample's undecided verdicts
-          (0, or not above the certifier's default of 16: no second pass)
+          (0, or not above the certifier's default of 16: no second pass; 64 decided 9 of 47
+          undecided verdicts of a 100-verdict pilot and more than doubled its time)
         type: integer
         minimum: 0
-        default: 64
+        default: 0
       sweep:
         description: the fine sweep of w and h (target sweep)
         type: object
