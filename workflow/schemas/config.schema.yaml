@@ -139,6 +139,19 @@ properties:
         minimum: 1
         default: 500
       certify_seed: {type: integer, default: 0, description: seed of the certified sample}
+      certify_per_chunk:
+        description: verdicts of a set's certified sample per job (study_certified_chunk)
+        type: integer
+        minimum: 1
+        default: 50
+      certify_retry_rounds:
+        description: >
+          leak refinements of a second pass over the certified sample's undecided verdicts
+          (0, or not above the certifier's default of 16: no second pass; 64 decided 9 of 47
+          undecided verdicts of a 100-verdict pilot and more than doubled its time)
+        type: integer
+        minimum: 0
+        default: 0
       sweep:
         description: the fine sweep of w and h (target sweep)
         type: object
