@@ -1,64 +1,63 @@
-"""Cost of one robustness trial and of the whole `robustness` target, one core.
+"""Cost of one robustness capture and of the `robustness` targets, in CPU seconds.
 
-Runs the experiment's default settings on a few objects with a few captures and prints the
-median time per capture of each stage (simulate, perceive, the plan of each method with its
-scoring), then the projected time of the target: objects × noise levels × captures per
-capture cost, over two cores. For the measured wall time of the target itself, run
-`snakemake --cores 2 robustness` and read benchmarks/robustness_trials/*.tsv.
+A capture is one object pose through every condition: the 20-frame simulations and their
+perception at each noise level, every method's (certified) plan on the true and the perceived
+polygons, the true maps, the geometric scores and the physics picks. Runs the experiment's
+settings (config defaults) on a spread of the default target's objects, one capture each,
+and prints this process's CPU time per capture (the figure that does not depend on what else
+runs on a shared machine), the slowest plan of each method, and the projected CPU time of
+the default target (objects × captures) and of `robustness_full` (155 objects × 1 capture).
+For the measured time of a target itself, run it and read results/benchmarks/robustness_trials.
 
-    .venv/bin/python benchmarks/robustness_speed.py [--objects 3] [--captures 2]
+    .venv/bin/python benchmarks/robustness_speed.py [--objects 5] [--captures 1]
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import time
 from pathlib import Path
 
 import numpy as np
 
 from cagepipe import robustness
-from cagepipe.caging.cspace import Grid
 
 MPEG7 = Path(__file__).resolve().parents[2] / "shared" / "data" / "mpeg7"
+FULL_OBJECTS = 155
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--objects", type=int, default=3, help="objects timed (default 3)")
-    parser.add_argument("--captures", type=int, default=2, help="captures per level timed")
-    parser.add_argument("--target-captures", type=int, default=20, help="N of the target")
+    parser.add_argument("--objects", type=int, default=5, help="objects timed (default 5)")
+    parser.add_argument("--captures", type=int, default=1, help="captures per object timed")
     args = parser.parse_args()
-    os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core
-    grid = Grid(196, 196, 144, 130.0)
+    defaults = robustness.RobustnessOptions()
     objects = robustness.object_set(
-        mpeg7_dir=MPEG7 if MPEG7.is_dir() else None, n_mpeg7=4 if MPEG7.is_dir() else 0
+        mpeg7_dir=MPEG7 if MPEG7.is_dir() else None,
+        n_mpeg7=defaults.mpeg7_shapes if MPEG7.is_dir() else 0,
     )
     picked = [objects[int(i)] for i in np.linspace(0, len(objects) - 1, args.objects)]
     options = robustness.RobustnessOptions(captures=args.captures)
-    per_capture = []
+    robustness.run_object(picked[0], robustness.RobustnessOptions(captures=1), options.grid)
+    per_capture = []  # the first call above compiled the numba kernels
     for obj in picked:
-        t0 = time.perf_counter()
-        trials, _ = robustness.run_object(obj, options, grid)
-        elapsed = time.perf_counter() - t0
-        n = len(options.noise_levels) * options.captures
-        per_capture.append(elapsed / n)
-        first = trials[trials["method"] == "caging_optimal"]
-        plan = trials.groupby("method")["plan_ms"].median()
+        t0 = time.process_time()
+        trials, _ = robustness.run_object(obj, options, options.grid)
+        cpu = (time.process_time() - t0) / options.captures
+        per_capture.append(cpu)
+        slowest = trials.groupby("method")["plan_ms"].max()
         print(
-            f"{obj.id:16s} {elapsed / n * 1e3:7.0f} ms per capture: simulate "
-            f"{first['simulate_ms'].median():.0f}, perceive {first['perceive_ms'].median():.0f}, "
-            + ", ".join(f"{m} {plan[m]:.0f}" for m in robustness.METHODS)
-            + " ms (plan + score)"
+            f"{obj.id:16s} {cpu:6.1f} s CPU per capture; slowest plan: "
+            + ", ".join(f"{m} {slowest[m] / 1e3:.1f}" for m in robustness.METHODS)
+            + " s"
         )
     cost = float(np.mean(per_capture))
-    n_objects = len(objects)
-    total = n_objects * len(options.noise_levels) * args.target_captures * cost
+    default = len(objects) * defaults.captures * cost
+    full = FULL_OBJECTS * cost
     print(
-        f"mean {cost:.2f} s per capture -> target with {n_objects} objects x "
-        f"{len(options.noise_levels)} levels x N = {args.target_captures}: {total:.0f} core-s, "
-        f"about {total / 2 / 60:.1f} min on 2 cores"
+        f"mean {cost:.1f} s CPU per capture -> robustness ({len(objects)} objects × "
+        f"{defaults.captures} captures): {default / 60:.1f} CPU-min ({default / 120:.1f} min on "
+        f"2 free cores); robustness_full ({FULL_OBJECTS} × 1): {full / 60:.0f} CPU-min"
     )
 
 

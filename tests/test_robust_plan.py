@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 
+from cagepipe.caging.certify import CAGE
 from cagepipe.caging.cspace import Grid
 from cagepipe.cli import main
 from cagepipe.errors import PlanError
@@ -16,6 +17,7 @@ from cagepipe.grasp.plan_file import read_plan
 from cagepipe.grasp.robust import offset_polygon, plan_robust
 from cagepipe.grasp.squeeze import HELD, squeeze
 from cagepipe.shapes import DEMO_OUTLINES, fit_circle
+from tests.escape import find_escape
 
 GRID = Grid(130, 130, 96, 130.0)
 HAND = Hand()
@@ -50,6 +52,27 @@ def test_a_robust_plan_clears_the_dilated_outline_and_cages_every_outline_in_the
         assert label > 0 and maps.regions[plan.chosen][label - 1] > maps.n_b
         held = squeeze(maps, plan.chosen, maps.width_map(plan.chosen).component(label))
         assert held.outcome == HELD
+
+
+@pytest.mark.parametrize("bound_mm", [0.0, 1.5])
+def test_the_robust_cage_of_the_eroded_outline_is_proven_and_its_margins_are_against_the_bound(
+    bound_mm,
+):
+    plan = plan_robust(TRIANGLE, HAND, bound_mm, grid=GRID, width_step_mm=4.0)
+    assert plan.verdict == PLANNED and plan.certificate.proof == CAGE, plan.reason
+    # an independent search (OMPL, exact geometry) finds no escape of the eroded outline
+    eroded = offset_polygon(TRIANGLE, -bound_mm)
+    formation = HAND.formation(plan.pregrasp_width_mm)
+    centre = np.array([*plan.maps.centre_mm, 0.0])
+    local = eroded.transformed(-centre[0], -centre[1], 0.0)
+    search = find_escape(local, formation, tuple(plan.pregrasp_mm_rad - centre), budget_s=0.5)
+    assert search.valid_start and not search.escaped
+    # margins never exceed the finger gap beyond the bound (translation, and as a rotation)
+    m = plan.margins
+    assert 0 < m.translation_mm <= plan.margin_mm + 1e-9
+    assert 0 < np.radians(m.rotation_deg) * formation.reach_mm <= plan.margin_mm + 1e-9
+    content = plan.to_json()
+    assert content["proof"] == CAGE and content["margin_translation_mm"] == m.translation_mm
 
 
 def test_a_bound_wider_than_any_cage_is_refused_with_the_bound_in_the_reason():

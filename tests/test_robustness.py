@@ -116,8 +116,8 @@ def oracle_trials():
     """Oracle and pose 7 mm trials (no perception noise) of three objects plans accept."""
     options = _options(noise_levels=(0.0,), pose_errors_mm=(7.0,), n_frames=2, physics=False,
                        combined_level=0.0)  # fmt: skip
-    objects = robustness.object_set(demo=("triangle",), random_per_group=1, n_mpeg7=0)
-    keep = [o for o in objects if o.id in ("demo-triangle", "random_b-0000", "random_c-0000")]
+    objects = robustness.object_set(demo=(), random_per_group=1, n_mpeg7=0)
+    keep = [o for o in objects if o.id in ("random_a-0000", "random_b-0000", "random_c-0000")]
     return pd.concat([robustness.run_object(o, options, ORACLE_GRID)[0] for o in keep])
 
 
@@ -128,6 +128,18 @@ def test_oracle_succeeds_whenever_it_accepts_under_geometric_scoring(oracle_tria
         accepted = rows[rows["accepted"].astype(bool)]
         assert len(accepted) >= 1, method  # the check below must have something to check
         assert accepted["geometric_success"].astype(bool).all(), accepted["reason"].tolist()
+    # every accepted caging plan is a proven cage with a positive certified margin; the random
+    # configuration is another one of the same cage (exactly collision-free: checked above)
+    caging = oracle[oracle["method"].str.startswith("caging") & oracle["accepted"].astype(bool)]
+    assert (caging["proof"] == "cage").all() and (caging["margin_mm"] > 0).all()
+    plans = caging.set_index(["object", "method"])
+    for obj in caging["object"].unique():
+        if (obj, "caging_random") in plans.index:
+            random, optimal = plans.loc[(obj, "caging_random")], plans.loc[(obj, "caging_optimal")]
+            assert (random["plan_x_mm"], random["plan_y_mm"]) != (
+                optimal["plan_x_mm"],
+                optimal["plan_y_mm"],
+            )
     # refusals are not successes, and caging_wide has no geometric score
     refused = oracle[~oracle["accepted"].astype(bool)]
     assert not refused["geometric_success"].fillna(False).astype(bool).any()

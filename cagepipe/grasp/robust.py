@@ -3,17 +3,23 @@
 Perception bounds its boundary error by b mm (`sensing.error_bound`): the true outline lies
 between the perceived polygon eroded by b and dilated by b. A configuration that is
 collision-free for the dilated polygon is collision-free for every outline in the band, and
-if it also cages the eroded polygon it cages every outline in the band (an escape path of a
-larger object is one of any object inside it). So, over the widths in order of the eroded
-polygon's largest caging region (more than n_b boxes):
+if it also cages the eroded polygon it cages every outline in the band (every outline in the
+band contains the eroded one, so an escape path of any of them is one of the eroded polygon).
+So, over the widths in order of the eroded polygon's largest caging region on the coarse maps
+(more than n_b boxes), at most `max_certified` of them:
 
-1. the boxes of that region whose fingers clear the dilated polygon (exact distance) are the
-   band's cage; the one with the largest finger gap is the pre-grasp configuration;
-2. closing the hand from the region must hold the eroded polygon (`squeeze.squeeze`).
+1. of that region's box centres, the one whose fingers clear the dilated polygon by the
+   largest exact gap is the pre-grasp configuration (none clear: next width);
+2. closing the hand from the region must hold the eroded polygon (`squeeze.squeeze`);
+3. the certifier (`caging.certify`) must prove that the pre-grasp cages the eroded polygon
+   (escape or undecided at the floor: next width).
 
-The margin reported is that finger gap to the dilated polygon: how far beyond the bound the
-fingers stay from the perceived outline at landing. With b = 0 this is a plan on the
-perceived polygon by largest finger gap instead of largest depth.
+Margins, against the bound: `margin_mm` is the finger gap to the dilated polygon (how far
+beyond the bound the fingers stay from the perceived outline at landing); the certified
+translation and rotation margins are the smaller of the eroded cage's certified margins
+(`certify.margins`) and what that gap allows (the gap, and the gap / reach as an angle). With
+b = 0 this is a certified plan on the perceived polygon by largest finger gap instead of
+largest certified margin.
 """
 
 from __future__ import annotations
@@ -24,6 +30,16 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
+from cagepipe.caging.certify import (
+    CAGE,
+    ESCAPE,
+    UNDECIDED,
+    Certificate,
+    Margins,
+    Refinement,
+    certify,
+    margins,
+)
 from cagepipe.caging.cspace import Grid
 from cagepipe.errors import PlanError
 from cagepipe.geometry.formation import Hand
@@ -63,6 +79,13 @@ class RobustPlan:
         The squeeze of the eroded polygon's region (planned only).
     polygon : Polygon, hand : Hand, grid : Grid
         What was planned for (the perceived polygon, table frame).
+    certificate : Certificate or None
+        The eroded polygon's proven cage (planned), or the strongest answer of the widths
+        certified (rejected; None when none was certified).
+    margins : Margins or None
+        Certified translation (mm) and rotation (deg) margins against the bound (planned).
+    certified : int
+        Widths certified.
     """
 
     verdict: str
@@ -80,6 +103,9 @@ class RobustPlan:
     hand: Hand | None = None
     grid: Grid | None = None
     n_b: int = N_B_BOXES
+    certificate: Certificate | None = None
+    margins: Margins | None = None
+    certified: int = 0
 
     def to_json(self) -> dict:
         """The plan file's content (`robust_plan_json`)."""
@@ -112,9 +138,18 @@ def plan_robust(
     grid: Grid,
     width_step_mm: float = 2.0,
     n_b: int = N_B_BOXES,
+    refinement: Refinement | None = None,
+    max_certified: int = 8,
 ) -> RobustPlan:
     """Plan a caging grasp of `polygon` (table frame) that holds for every outline within
-    ±`bound_mm` of it (module docstring).
+    ±`bound_mm` of it, its cage proven by the certifier (module docstring).
+
+    Parameters
+    ----------
+    refinement : Refinement, optional
+        The certifier's schedule (default `Refinement()`, as the `plans` stage).
+    max_certified : int
+        Widths certified at most before the plan is rejected.
 
     Raises
     ------
@@ -126,6 +161,7 @@ def plan_robust(
             f"robust planning needs a finite error bound >= 0 mm, got {bound_mm} (a capture of "
             f"one frame has no bound: record more frames)"
         )
+    refinement = Refinement() if refinement is None else refinement
     t0 = time.perf_counter()
     context = {"polygon": polygon, "hand": hand, "grid": grid, "n_b": n_b}
     dilated = offset_polygon(polygon, bound_mm)
@@ -135,9 +171,10 @@ def plan_robust(
         return RobustPlan(REJECTED, reason, bound_mm, None, **context)
     maps = map_hand(eroded, hand, grid=grid, width_step_mm=width_step_mm, n_b=n_b)
     largest = maps.largest()
-    tried = 0
+    centre = np.array([*maps.centre_mm, 0.0])
+    tried, certificates = 0, []
     for k in (int(k) for k in np.argsort(-largest, kind="stable")):
-        if largest[k] <= n_b:
+        if largest[k] <= n_b or len(certificates) >= max_certified:
             break
         tried += 1
         component = maps.width_map(k).component(1)
@@ -159,25 +196,60 @@ def plan_robust(
         held = squeeze(maps, k, component)
         if held.outcome != HELD:
             continue
+        cert = certify(
+            maps.local_polygon, formation, q[best] - centre, grid=grid, refinement=refinement
+        )
+        certificates.append(cert)
+        if cert.proof != CAGE:
+            continue
+        cage = margins(cert.region, q[best] - centre)
+        rotation_deg = float(np.degrees(gap[best] / formation.reach_mm))
+        band = Margins(
+            min(cage.translation_mm, float(gap[best])), min(cage.rotation_deg, rotation_deg)
+        )
         width = float(maps.widths_mm[k])
         reason = (
             f"certified for boundary errors up to {bound_mm:.2f} mm: caged at w = {width:g} mm "
-            f"by a region of {largest[k]} boxes of the eroded polygon, fingers {gap[best]:.2f} mm "
-            f"clear of the dilated one, held at w = {held.end_width_mm:g} mm"
+            f"by a region of {largest[k]} boxes of the eroded polygon, cage proven at "
+            f"{cert.level.cell_mm:.3g} mm / {np.degrees(cert.level.dtheta_rad):.3g}°, fingers "
+            f"{gap[best]:.2f} mm clear of the dilated one, held at w = {held.end_width_mm:g} mm; "
+            f"certified margins {band.translation_mm:.2f} mm and {band.rotation_deg:.1f}°"
         )
         elapsed = (time.perf_counter() - t0) * 1e3
         return RobustPlan(
             PLANNED, reason, bound_mm, maps, k, q[best], float(gap[best]), int(largest[k]),
-            float(held.end_width_mm), elapsed, held, **context,
+            float(held.end_width_mm), elapsed, held, **context, certificate=cert,
+            margins=band, certified=len(certificates),
         )  # fmt: skip
     reason = f"no cage certified for boundary errors up to {bound_mm:.2f} mm: " + (
-        f"none of the {tried} widths whose eroded polygon has a caging region of more than "
-        f"n_b = {n_b} boxes has a box clear of the dilated polygon and a held squeeze"
+        _rejection(certificates, tried, n_b)
         if tried
         else f"the eroded polygon has no caging region of more than n_b = {n_b} boxes"
     )
     elapsed = (time.perf_counter() - t0) * 1e3
-    return RobustPlan(REJECTED, reason, bound_mm, maps, elapsed_ms=elapsed, **context)
+    strongest = next((c for p in (ESCAPE, UNDECIDED) for c in certificates if c.proof == p), None)
+    return RobustPlan(
+        REJECTED, reason, bound_mm, maps, elapsed_ms=elapsed, **context,
+        certificate=strongest, certified=len(certificates),
+    )  # fmt: skip
+
+
+def _rejection(certificates: list[Certificate], tried: int, n_b: int) -> str:
+    """Why none of the `tried` widths gave a robust plan."""
+    if not certificates:
+        return (
+            f"none of the {tried} widths whose eroded polygon has a caging region of more than "
+            f"n_b = {n_b} boxes has a box clear of the dilated polygon and a held squeeze"
+        )
+    escapes = sum(c.proof == ESCAPE for c in certificates)
+    level = certificates[-1].level
+    return (
+        f"of the {tried} widths with a caging region of more than n_b = {n_b} boxes, "
+        f"{len(certificates)} had a box clear of the dilated polygon and a held squeeze; their "
+        f"cages of the eroded polygon: {escapes} proven escapes, "
+        f"{len(certificates) - escapes} undecided at the floor {level.cell_mm:.3g} mm / "
+        f"{np.degrees(level.dtheta_rad):.3g}°"
+    )
 
 
 def robust_plan_json(plan: RobustPlan) -> dict:
@@ -198,6 +270,7 @@ def robust_plan_json(plan: RobustPlan) -> dict:
         "grid": grid,
         "n_b": plan.n_b,
         "certified": False,
+        **_proof_fields(plan),
         "pregrasp": None
         if not planned
         else {
@@ -231,4 +304,19 @@ def robust_plan_json(plan: RobustPlan) -> dict:
             "eroded_region_boxes": plan.region_boxes,
         },
         "elapsed_ms": {"total": round(plan.elapsed_ms, 3)},
+    }
+
+
+def _proof_fields(plan: RobustPlan) -> dict:
+    """The plan file's certification fields of a robust plan (margins against the bound)."""
+    cert = plan.certificate
+    m = plan.margins
+    return {
+        "proof": None if cert is None else cert.proof,
+        "margin_translation_mm": None if m is None else m.translation_mm,
+        "margin_rotation_deg": None if m is None else m.rotation_deg,
+        "certified_resolution_mm": None if cert is None else cert.level.cell_mm,
+        "certified_resolution_deg": None
+        if cert is None
+        else float(np.degrees(cert.level.dtheta_rad)),
     }

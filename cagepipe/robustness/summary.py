@@ -108,9 +108,9 @@ def paired_tests(trials: pd.DataFrame, reference: str = REFERENCE) -> pd.DataFra
 
 def coverage(trials: pd.DataFrame, thresholds_mm: Sequence[float] | None = None) -> pd.DataFrame:
     """Coverage against success over the margin threshold: accepting only trials whose
-    planned margin (`margin_mm`: clearance of the caging configuration, the robust plan's gap
-    beyond the bound) is at least t, the fraction of trials covered and the success among
-    them, per caging method × condition × level × scoring."""
+    planned margin (`margin_mm`: the combined certified margin of the caging configuration,
+    for the robust plan against the bound) is at least t, the fraction of trials covered and
+    the success among them, per caging method × condition × level × scoring."""
     long = scored(trials)
     long = long[long["method"].str.startswith("caging") & long["margin_mm"].notna()]
     if thresholds_mm is None:

@@ -8,13 +8,16 @@ The experiment, end to end for one object (`run_object`):
 2. What is planned on: the true polygon (oracle, pose), or the polygon perceived from a
    simulated SR4000 capture of `n_frames` frames at the condition's noise scale (shape,
    combined), with perception's own boundary error bound (`sensing.error_bound`).
-3. Each method plans on it: ``caging_optimal`` the one-actuator hand at its optimal caging
-   configuration (`plan.plan_grasp`); ``caging_random`` the same plan at a uniformly random box
-   of its region; ``caging_square`` the Fig. 1(d) square hand; ``antipodal`` a parallel-jaw
-   antipodal grasp with the same pole fingers (`antipodal`); ``caging_robust`` the plan
-   certified over the perceived polygon ± the error bound (`grasp.robust`; bound 0 on the true
+3. Each method plans on it. The caging plans are certified as the `plans` stage certifies
+   them (`plan.plan_grasp(..., certify=Refinement())`: the pre-grasp is the proven cage with
+   the largest certified margin): ``caging_optimal`` the one-actuator hand; ``caging_random``
+   the same plan at a configuration drawn uniformly from the certainly-free boxes of its
+   proven cage; ``caging_square`` the Fig. 1(d) square hand; ``antipodal`` a parallel-jaw
+   antipodal grasp with the same pole fingers (`antipodal`); ``caging_robust`` the plan whose
+   cage of the perceived polygon eroded by the error bound is proven by the certifier and
+   whose pre-grasp clears the polygon dilated by it (`grasp.robust`; bound 0 on the true
    polygon); ``caging_wide`` the one-actuator hand descending at its widest opening over the
-   optimal configuration, relying on the squeeze to pull the object in.
+   optimal plan's configuration, relying on the squeeze to pull the object in.
 4. The condition's error is added to the planned configuration and the executed grasp is
    scored on the TRUE object twice: geometric (`scoring.score_caging`, `antipodal.close_jaws`;
    not for caging_wide) and physics (`scoring.score_physics`). A refusal (no plan) is neither
@@ -36,11 +39,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from cagepipe.caging.certify import Refinement, exact_clearance, margins
 from cagepipe.caging.cspace import Grid
 from cagepipe.errors import CagepipeError, CaptureError, InputFileError
 from cagepipe.files import atomic_path
 from cagepipe.geometry.formation import Hand
 from cagepipe.geometry.polygon import Polygon
+from cagepipe.grasp import certified as certified_selection
 from cagepipe.grasp.antipodal import close_jaws, plan_antipodal
 from cagepipe.grasp.maps import map_hand
 from cagepipe.grasp.plan import PLANNED, Plan, plan_grasp
@@ -101,16 +106,27 @@ class _Grasp:
     margin_mm: float = float("nan")
     plan_ms: float = 0.0
     jaw: object = None  # the antipodal JawGrasp
+    proof: str | None = None  # the certifier's answer (caging plans)
 
 
-def _random_box(plan: Plan, rng: np.random.Generator) -> np.ndarray:
-    """(x, y, θ) table frame of a uniformly random box of the plan's chosen region."""
-    maps = plan.maps
-    component = maps.width_map(plan.chosen).component(1)
-    flat = int(component[rng.integers(len(component))])
-    t, i, j = np.unravel_index(flat, maps.grid.shape)
-    x, y, th = maps.grid.configuration((int(t), int(i), int(j)))
-    return np.array([x + maps.centre_mm[0], y + maps.centre_mm[1], th])
+def _proof(plan: Plan) -> str | None:
+    return certified_selection.plan_fields(plan.candidates, plan.certified_pick)["proof"]
+
+
+def _random_certified(plan: Plan, rng: np.random.Generator) -> tuple[np.ndarray, float]:
+    """(x, y, θ) table frame drawn uniformly (by volume) from the certainly-free boxes of the
+    plan's proven cage, and its combined certified margin (mm, as the plan's clearance)."""
+    region = plan.certified_pick.certificate.region
+    lo, hi = region.partition.extents(region.boxes[region.free])
+    volume = np.prod(hi - lo, axis=1)
+    k = int(rng.choice(len(volume), p=volume / volume.sum()))
+    q = rng.uniform(lo[k], hi[k])
+    q[2] %= 2 * np.pi
+    formation = plan.maps.formation(plan.chosen)
+    m = margins(region, q)
+    exact = float(exact_clearance(plan.maps.local_polygon, formation, q))
+    margin = min(m.translation_mm, formation.reach_mm * np.radians(m.rotation_deg), exact)
+    return q + np.array([*plan.maps.centre_mm, 0.0]), margin
 
 
 def _caging_grasp(plan: Plan | str, hand: Hand, q: np.ndarray | None = None, wide=False):
@@ -118,23 +134,28 @@ def _caging_grasp(plan: Plan | str, hand: Hand, q: np.ndarray | None = None, wid
         return _Grasp(False, plan)
     ms = plan.elapsed_ms["total"]
     if plan.verdict != PLANNED:
-        return _Grasp(False, f"plan rejected: {plan.reason}", plan_ms=ms)
+        return _Grasp(False, f"plan rejected: {plan.reason}", plan_ms=ms, proof=_proof(plan))
     k = int(plan.chosen)
     q = np.array(plan.pregrasp_mm_rad()) if q is None else q
     width = hand.width_max_mm if wide else float(plan.maps.widths_mm[k])
     return _Grasp(
-        True, "", q, k, width, plan.squeeze.end_width_mm, plan.configuration.clearance_mm, ms
-    )
+        True, "", q, k, width, plan.squeeze.end_width_mm, plan.configuration.clearance_mm, ms,
+        proof=_proof(plan),
+    )  # fmt: skip
 
 
 def _robust_grasp(plan: RobustPlan | str) -> _Grasp:
     if isinstance(plan, str):
         return _Grasp(False, plan)
+    proof = None if plan.certificate is None else plan.certificate.proof
     if plan.verdict != PLANNED:
-        return _Grasp(False, plan.reason, plan_ms=plan.elapsed_ms)
+        return _Grasp(False, plan.reason, plan_ms=plan.elapsed_ms, proof=proof)
+    m = plan.margins
+    reach = plan.hand.formation(plan.pregrasp_width_mm).reach_mm
+    margin = min(m.translation_mm, reach * np.radians(m.rotation_deg))
     return _Grasp(
         True, "", plan.pregrasp_mm_rad, plan.chosen, plan.pregrasp_width_mm,
-        plan.grasp_width_mm, plan.margin_mm, plan.elapsed_ms,
+        plan.grasp_width_mm, margin, plan.elapsed_ms, proof=proof,
     )  # fmt: skip
 
 
@@ -147,11 +168,13 @@ def _plans(seen: _Seen, options: RobustnessOptions, grid: Grid, rng) -> dict[str
     made: dict[str, Plan | RobustPlan | str] = {}
     for name, h in (("optimal", hand), ("square", square)):
         try:
-            made[name] = plan_grasp(seen.polygon, h, **kw)
+            made[name] = plan_grasp(seen.polygon, h, **kw, certify=Refinement())
         except CagepipeError as exc:
             made[name] = f"planning: {exc}"
     if np.isfinite(seen.bound_mm):
-        made["robust"] = plan_robust(seen.polygon, hand, seen.bound_mm, **kw)
+        made["robust"] = plan_robust(
+            seen.polygon, hand, seen.bound_mm, **kw, refinement=Refinement()
+        )
     else:
         made["robust"] = "perception gave no error bound (fewer than two frames)"
     out = {
@@ -162,8 +185,9 @@ def _plans(seen: _Seen, options: RobustnessOptions, grid: Grid, rng) -> dict[str
     }
     opt = made["optimal"]
     if isinstance(opt, Plan) and opt.verdict == PLANNED:
-        random = _caging_grasp(opt, hand, _random_box(opt, rng))
-        out["caging_random"] = _Grasp(**{**vars(random), "margin_mm": float("nan")})
+        q, margin = _random_certified(opt, rng)
+        random = _caging_grasp(opt, hand, q)
+        out["caging_random"] = _Grasp(**{**vars(random), "margin_mm": margin})
     else:
         out["caging_random"] = out["caging_optimal"]
     t0 = time.perf_counter()
@@ -319,6 +343,7 @@ def _trial(method, grasp: _Grasp, truth, error, hand, true_maps, options, model,
         "physics_reason": "",
         "reason": "" if grasp.accepted else grasp.reason,
         "margin_mm": grasp.margin_mm,
+        "proof": grasp.proof,
     }
     if not grasp.accepted:
         return row, None
@@ -394,6 +419,7 @@ _COLUMNS = (
     "physics_failure",
     "physics_reason",
     "margin_mm",
+    "proof",
     "moved_in_hand_mm",
     "perceived",
     "error_bound_mm",

@@ -446,7 +446,7 @@ properties:
         description: captures (object poses) per object, shared by every condition
         type: integer
         minimum: 1
-        default: 4
+        default: 2
       noise_levels:
         description: SR4000 noise scales of the shape condition (1 - the datasheet figures)
         type: array
