@@ -10,9 +10,10 @@ So, over the widths in order of the eroded polygon's largest caging region on th
 
 1. of that region's box centres, the one whose fingers clear the dilated polygon by the
    largest exact gap is the pre-grasp configuration (none clear: next width);
-2. closing the hand from the region must hold the eroded polygon (`squeeze.squeeze`);
-3. the certifier (`caging.certify`) must prove that the pre-grasp cages the eroded polygon
-   (escape or undecided at the floor: next width).
+2. the certifier (`caging.certify`) must prove that the pre-grasp cages the eroded polygon
+   (escape or undecided at the floor: next width);
+3. closing the hand from the proven cage must hold the eroded polygon, followed on the
+   certifier's fine maps as the `plans` stage follows it (`squeeze.certified_squeeze`).
 
 Margins, against the bound: `margin_mm` is the finger gap to the dilated polygon (how far
 beyond the bound the fingers stay from the perceived outline at landing); the certified
@@ -47,7 +48,7 @@ from cagepipe.geometry.polygon import Polygon, distance
 from cagepipe.grasp.maps import HandMaps, map_hand
 from cagepipe.grasp.plan import PLANNED, REJECTED
 from cagepipe.grasp.plan_file import PLAN_VERSION
-from cagepipe.grasp.squeeze import HELD, Squeeze, squeeze
+from cagepipe.grasp.squeeze import HELD, Squeeze, certified_squeeze
 from cagepipe.options import N_B_BOXES
 
 
@@ -172,7 +173,7 @@ def plan_robust(
     maps = map_hand(eroded, hand, grid=grid, width_step_mm=width_step_mm, n_b=n_b)
     largest = maps.largest()
     centre = np.array([*maps.centre_mm, 0.0])
-    tried, certificates = 0, []
+    tried, certificates, squeezes = 0, [], []
     for k in (int(k) for k in np.argsort(-largest, kind="stable")):
         if largest[k] <= n_b or len(certificates) >= max_certified:
             break
@@ -193,14 +194,15 @@ def plan_robust(
         best = int(np.argmax(gap))
         if gap[best] <= 0:
             continue
-        held = squeeze(maps, k, component)
-        if held.outcome != HELD:
-            continue
         cert = certify(
             maps.local_polygon, formation, q[best] - centre, grid=grid, refinement=refinement
         )
         certificates.append(cert)
         if cert.proof != CAGE:
+            continue
+        held = certified_squeeze(maps, k, cert.region, refinement=refinement)
+        squeezes.append(held.outcome)
+        if held.outcome != HELD:
             continue
         cage = margins(cert.region, q[best] - centre)
         rotation_deg = float(np.degrees(gap[best] / formation.reach_mm))
@@ -222,7 +224,7 @@ def plan_robust(
             margins=band, certified=len(certificates),
         )  # fmt: skip
     reason = f"no cage certified for boundary errors up to {bound_mm:.2f} mm: " + (
-        _rejection(certificates, tried, n_b)
+        _rejection(certificates, squeezes, tried, n_b)
         if tried
         else f"the eroded polygon has no caging region of more than n_b = {n_b} boxes"
     )
@@ -234,21 +236,23 @@ def plan_robust(
     )  # fmt: skip
 
 
-def _rejection(certificates: list[Certificate], tried: int, n_b: int) -> str:
+def _rejection(certificates: list[Certificate], squeezes: list[str], tried: int, n_b: int) -> str:
     """Why none of the `tried` widths gave a robust plan."""
     if not certificates:
         return (
             f"none of the {tried} widths whose eroded polygon has a caging region of more than "
-            f"n_b = {n_b} boxes has a box clear of the dilated polygon and a held squeeze"
+            f"n_b = {n_b} boxes has a box clear of the dilated polygon"
         )
     escapes = sum(c.proof == ESCAPE for c in certificates)
+    undecided = sum(c.proof == UNDECIDED for c in certificates)
     level = certificates[-1].level
+    outcomes = ", ".join(f"{squeezes.count(o)} {o}" for o in dict.fromkeys(squeezes))
     return (
         f"of the {tried} widths with a caging region of more than n_b = {n_b} boxes, "
-        f"{len(certificates)} had a box clear of the dilated polygon and a held squeeze; their "
-        f"cages of the eroded polygon: {escapes} proven escapes, "
-        f"{len(certificates) - escapes} undecided at the floor {level.cell_mm:.3g} mm / "
-        f"{np.degrees(level.dtheta_rad):.3g}°"
+        f"{len(certificates)} had a box clear of the dilated polygon; their cages of the eroded "
+        f"polygon: {escapes} proven escapes, {undecided} undecided at the floor "
+        f"{level.cell_mm:.3g} mm / {np.degrees(level.dtheta_rad):.3g}°, "
+        f"{len(squeezes)} proven" + (f" (squeeze on the fine maps: {outcomes})" if squeezes else "")
     )
 
 
