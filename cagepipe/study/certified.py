@@ -14,7 +14,6 @@ and row are in `certified_shares`; rows pooled over strata are weighted by the s
 
 from __future__ import annotations
 
-import json
 import time
 import zlib
 from dataclasses import replace
@@ -23,14 +22,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pyarrow as pa
-import pyarrow.parquet as pq
 
-from cagepipe import schemas
+from cagepipe import parquet_tables
 from cagepipe.caging.certify import Refinement, certify_verdict
 from cagepipe.caging.cspace import Grid, offline_map
 from cagepipe.caging.regions import cage_test
 from cagepipe.errors import CagepipeError, InputFileError
-from cagepipe.files import atomic_path
 from cagepipe.geometry.formation import rectangle
 from cagepipe.shapes.shape import ShapeSet
 from cagepipe.stats import Z_95, wilson
@@ -280,34 +277,26 @@ def certified_shares(certified: pd.DataFrame) -> pd.DataFrame:
 def write_certified(path: str | Path, certified: pd.DataFrame, **metadata) -> None:
     """Write certified verdicts (parquet, atomic) with `metadata` (version added) under key
     ``cagepipe.certified``."""
-    table = pa.Table.from_pandas(certified, preserve_index=False)
-    meta = {"version": FORMAT_VERSION, **metadata}
-    schemas.check(meta, "study_certified", source=f"certified metadata of {path}")
-    table = table.replace_schema_metadata({_METADATA_KEY: json.dumps(meta)})
-    with atomic_path(path) as tmp:
-        pq.write_table(table, tmp)
+    parquet_tables.write_table(
+        path,
+        pa.Table.from_pandas(certified, preserve_index=False),
+        key=_METADATA_KEY,
+        metadata={"version": FORMAT_VERSION, **metadata},
+        contract="study_certified",
+    )
 
 
 def read_certified(paths: list[str | Path]) -> pd.DataFrame:
     """Concatenate certified chunk files; a file that is not one of this version is an error."""
-    frames = []
-    for p in paths:
-        try:
-            table = pq.read_table(p)
-        except (OSError, pa.ArrowInvalid) as exc:
-            raise InputFileError(f"{p}: cannot read certified verdicts ({exc})") from None
-        meta = json.loads((table.schema.metadata or {}).get(_METADATA_KEY, b"{}"))
-        if meta.get("version") != FORMAT_VERSION:
-            raise InputFileError(f"{p}: not version-{FORMAT_VERSION} certified verdicts")
-        schemas.check(meta, "study_certified", source=str(p))
+    tables = parquet_tables.read_tables(
+        paths, key=_METADATA_KEY, version=FORMAT_VERSION, contract="study_certified",
+        what="certified verdicts",
+    )  # fmt: skip
+    for p, table in zip(paths, tables, strict=True):
         missing = [c for c in ("set", "h_mm", *CERTIFIED_COLUMNS) if c not in table.column_names]
         if missing:
             raise InputFileError(f"{p}: certified verdicts lack columns {missing}")
-        frames.append(table.to_pandas())
-    if not frames:
-        raise InputFileError("no certified verdict files given")
-    frames = [f for f in frames if len(f)] or frames[:1]
-    return pd.concat(frames, ignore_index=True)
+    return parquet_tables.concat(tables)
 
 
 def certify_file(

@@ -6,20 +6,17 @@ across the formations (they depend only on the lattice and the finger radius).
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pyarrow as pa
-import pyarrow.parquet as pq
 
-from cagepipe import schemas
+from cagepipe import parquet_tables
 from cagepipe.caging.cspace import Grid, meta_objects, offline_map
 from cagepipe.caging.regions import cage_test
 from cagepipe.errors import InputFileError
-from cagepipe.files import atomic_path
 from cagepipe.geometry.formation import rectangle
 from cagepipe.options import N_B_BOXES
 from cagepipe.shapes.shape import Shape, ShapeSet
@@ -115,39 +112,26 @@ def run_shard(
 def write_results(path: str | Path, results: pd.DataFrame, *, grid: Grid, n_b: int) -> None:
     """Write a shard's results (parquet, atomic), with the grid and n_b in its metadata."""
     metadata = {"version": FORMAT_VERSION, "grid": grid.describe(), "n_b": n_b}
-    schemas.check(metadata, "study_shard", source=f"shard metadata of {path}")
     table = pa.Table.from_pandas(results, schema=_RESULT_SCHEMA, preserve_index=False)
-    table = table.replace_schema_metadata({_METADATA_KEY: json.dumps(metadata)})
-    with atomic_path(path) as tmp:
-        pq.write_table(table, tmp)
+    parquet_tables.write_table(
+        path, table, key=_METADATA_KEY, metadata=metadata, contract="study_shard"
+    )
 
 
 def read_results(paths: list[str | Path]) -> pd.DataFrame:
     """Concatenate shard results; a file that is not a shard of this version is an error."""
-    frames = []
-    for p in paths:
-        try:
-            table = pq.read_table(p)
-        except (OSError, pa.ArrowInvalid) as exc:
-            raise InputFileError(f"{p}: cannot read study results ({exc})") from None
-        meta = json.loads((table.schema.metadata or {}).get(_METADATA_KEY, b"{}"))
-        if meta.get("version") != FORMAT_VERSION:
-            raise InputFileError(f"{p}: not version-{FORMAT_VERSION} study results")
-        schemas.check(meta, "study_shard", source=str(p))
-        frames.append(table.to_pandas())
-    if not frames:
-        raise InputFileError("no study result files given")
-    return pd.concat(frames, ignore_index=True)
+    tables = parquet_tables.read_tables(
+        paths, key=_METADATA_KEY, version=FORMAT_VERSION, contract="study_shard",
+        what="study results",
+    )  # fmt: skip
+    return parquet_tables.concat(tables)
 
 
 def read_shard_metadata(path: str | Path) -> tuple[Grid, int]:
     """(grid, n_b) a shard was computed with, from its metadata (the ``study_shard`` contract)."""
-    try:
-        raw = pq.read_schema(path).metadata or {}
-    except (OSError, pa.ArrowInvalid) as exc:
-        raise InputFileError(f"{path}: cannot read study results ({exc})") from None
-    meta = json.loads(raw.get(_METADATA_KEY, b"{}"))
-    schemas.check(meta, "study_shard", source=str(path))
+    meta = parquet_tables.read_metadata(
+        path, key=_METADATA_KEY, contract="study_shard", what="study results"
+    )
     g = meta["grid"]
     return Grid(g["nx"], g["ny"], g["ntheta"], g["extent_mm"]), int(meta["n_b"])
 
