@@ -23,6 +23,17 @@ from cagepipe.errors import InputFileError, OutputError
 _SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
 
+@contextlib.contextmanager
+def signals_deferred() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM until the block ends, so a step that must not be cut in half
+    (renames that commit outputs, a library object's constructor) completes first."""
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
 @dataclass
 class OutputSet:
     """Outputs staged by one verb: (temporary, target) pairs and folders it owns whole."""
@@ -39,8 +50,7 @@ class OutputSet:
 
     def _commit(self) -> None:
         targets = {target.resolve() for _, target in self.staged}
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
-        try:
+        with signals_deferred():
             for tmp, target in self.staged:
                 os.replace(tmp, target)
             for folder, names in self.folders:
@@ -49,8 +59,6 @@ class OutputSet:
                         continue
                     if stale.is_file() and stale.resolve() not in targets:
                         stale.unlink()
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
     def _discard(self) -> None:
         for tmp, _ in self.staged:

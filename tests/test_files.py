@@ -13,7 +13,14 @@ import pytest
 from rerun.chunk import RrdReader
 
 from cagepipe.errors import OutputError
-from cagepipe.files import atomic_path, output_set, read_json, write_json, write_text
+from cagepipe.files import (
+    atomic_path,
+    output_set,
+    read_json,
+    signals_deferred,
+    write_json,
+    write_text,
+)
 
 PLAN = Path(__file__).parent / "data" / "plans" / "shape_square.json"
 
@@ -72,6 +79,24 @@ def test_read_json_names_an_undecodable_file(tmp_path):
     path.write_bytes(b"\xff\xfe\x00binary")
     with pytest.raises(Exception, match=r"garbage\.bin: not UTF-8"):
         read_json(path)
+
+
+def test_a_signal_inside_signals_deferred_lands_when_the_block_ends():
+    steps = []
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with signals_deferred():
+                os.kill(os.getpid(), signal.SIGTERM)
+                steps.append("finished the block")
+            steps.append("ran past the block")
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert steps == ["finished the block"]
 
 
 def _replay(out: Path, *extra: str) -> subprocess.Popen:

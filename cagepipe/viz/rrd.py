@@ -16,7 +16,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from cagepipe.files import atomic_path
+from cagepipe.files import atomic_path, signals_deferred
 
 APPLICATION_ID = "cagepipe"
 
@@ -38,13 +38,15 @@ def recording(
         yield None
         return
     with atomic_path(path) as tmp:
-        rec = rr.RecordingStream(APPLICATION_ID, recording_id=item_id)
-        rec.save(tmp, default_blueprint=blueprint)
+        with signals_deferred():  # a signal inside the constructor leaves a half-built stream
+            rec = rr.RecordingStream(APPLICATION_ID, recording_id=item_id)
+            rec.save(tmp, default_blueprint=blueprint)
         try:
             yield rec
         finally:
-            rec.flush()
-            rec.disconnect()
+            with signals_deferred():  # cut between flush and disconnect, rerun warns on stderr
+                rec.flush()
+                rec.disconnect()
 
 
 def circle_strip(radius_mm: float, centre_mm=(0.0, 0.0), n: int = 96) -> np.ndarray:
