@@ -889,15 +889,23 @@ def _path_to(part: _Partition, search: _Search, start: np.ndarray) -> tuple:
 
 
 def _exact_escape(
-    part: _Partition, q: np.ndarray, search: _Search, *, attempts: int, cap: int
+    part: _Partition,
+    q: np.ndarray,
+    search: _Search,
+    *,
+    attempts: int,
+    cap: int,
+    current: bool = False,
 ) -> EscapePath | None:
     """An exact escape through the chain of `search` (`escape.exact_chain`); the boxes where
     it fails are left out (taken as walls for this search only) and the non-wall search is
-    run again for another chain, up to `attempts` chains."""
+    run again for another chain, up to `attempts` chains. `current`: `search` is the
+    weighted search from q on the partition as it is (else it is run again when
+    attempts > 1)."""
     g = part.geom
     saved = []
     blocked = -np.inf
-    if attempts > 1:  # chains through the fewest uncertain boxes
+    if attempts > 1 and not current:  # chains through the fewest uncertain boxes
         search = part.search(part.owner(q)[None, :], connect26=True, cap=cap, weighted=True)
     try:
         for attempt in range(attempts):
@@ -1015,7 +1023,7 @@ def _decide(part: _Partition, q: np.ndarray, refinement: Refinement):
         leak = walls.boxes[_chain(walls)]
         coarse = np.any((leak[:, 4] == UNCERTAIN) & (leak[:, 0] < part.finest))
         attempts = 1 if coarse else refinement.escape_chains
-        escape = _exact_escape(part, q, walls, attempts=attempts, cap=cap)
+        escape = _exact_escape(part, q, walls, attempts=attempts, cap=cap, current=True)
         if escape is not None:
             return ESCAPE, None, escape
         if part.mark(leak, reach=refinement.leak_reach) == 0:
@@ -1079,13 +1087,16 @@ def margins(region: Region, q: np.ndarray) -> Margins:
     rotating it about the hand centre by φ changes θ by -φ (position fixed). The margins are
     the distances from q to the complement of the certainly-free boxes along those motions.
     """
-    part = region.partition
-    q = np.asarray(q, dtype=np.float64)
-    lo, hi = part.extents(region.boxes[region.free])
+    lo, hi = region.partition.extents(region.boxes[region.free])
+    return _margins(lo, hi, np.asarray(q, dtype=np.float64))
+
+
+def _margins(lo: np.ndarray, hi: np.ndarray, q: np.ndarray) -> Margins:
+    """Margins at q given the certainly-free boxes' corners (N, 3) (left unchanged)."""
     # θ intervals moved by whole turns to the one nearest q
     shift = 2 * np.pi * np.round((q[2] - 0.5 * (lo[:, 2] + hi[:, 2])) / (2 * np.pi))
-    lo[:, 2] += shift
-    hi[:, 2] += shift
+    lo = np.column_stack([lo[:, :2], lo[:, 2] + shift])
+    hi = np.column_stack([hi[:, :2], hi[:, 2] + shift])
     return Margins(_translation_margin(lo, hi, q), float(np.degrees(_rotation_margin(lo, hi, q))))
 
 
@@ -1099,16 +1110,22 @@ def _translation_margin(lo: np.ndarray, hi: np.ndarray, q: np.ndarray) -> float:
     x0, y0 = rlo.min(axis=0) - cell
     x1, y1 = rhi.max(axis=0) + cell
     n = np.ceil(np.array([x1 - x0, y1 - y0]) / cell).astype(int)
-    painted = np.zeros(n, bool)
-    a = np.round((rlo - [x0, y0]) / cell).astype(int)
-    b = np.round((rhi - [x0, y0]) / cell).astype(int)
-    for (a0, a1), (b0, b1) in zip(a, b, strict=True):
-        painted[a0:b0, a1:b1] = True
-    u, v = np.nonzero(~painted)
+    a = np.round((rlo - [x0, y0]) / cell).astype(np.int64)
+    b = np.round((rhi - [x0, y0]) / cell).astype(np.int64)
+    u, v = np.nonzero(~_paint(n[0], n[1], a, b))
     cx0, cy0 = x0 + u * cell, y0 + v * cell
     dx = np.maximum(np.maximum(cx0 - q[0], q[0] - (cx0 + cell)), 0.0)
     dy = np.maximum(np.maximum(cy0 - q[1], q[1] - (cy0 + cell)), 0.0)
     return float(np.min(np.hypot(dx, dy)))
+
+
+@numba.njit(cache=True)
+def _paint(nx, ny, lo, hi):
+    """(nx, ny) bool mask of the cells [lo, hi) (index rectangles, (R, 2) each) painted."""
+    painted = np.zeros((nx, ny), dtype=np.bool_)
+    for r in range(lo.shape[0]):
+        painted[lo[r, 0] : hi[r, 0], lo[r, 1] : hi[r, 1]] = True
+    return painted
 
 
 def _rotation_margin(lo: np.ndarray, hi: np.ndarray, q: np.ndarray) -> float:
@@ -1151,7 +1168,7 @@ def best_configuration(region: Region, *, candidates: int = 24) -> tuple[np.ndar
     order = np.argsort(-clearance, kind="stable")[:candidates]
     best, best_score = None, -np.inf
     for k in order:
-        m = margins(region, centres[k])
+        m = _margins(lo, hi, centres[k])
         score = min(m.translation_mm, g.reach_mm * np.radians(m.rotation_deg))
         if score > best_score:
             best, best_score = (centres[k], m), score

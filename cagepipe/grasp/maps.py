@@ -257,8 +257,8 @@ def map_hand(
 ) -> HandMaps:
     """Caging test of `polygon` (table frame) at the hand's widths, `width_step_mm` apart.
 
-    The labelled maps of the widths that have a caging region are kept; the others are
-    labelled again by `HandMaps.width_map(k)` when asked.
+    Only the region sizes are kept: a width's labelled map is built again by
+    `HandMaps.width_map(k)` when asked (a caging test is ~1 ms; a plan needs a few widths).
     """
     n_widths = (hand.width_max_mm - hand.width_min_mm) / width_step_mm + 2
     boxes = float(np.prod(grid.shape))
@@ -270,9 +270,8 @@ def map_hand(
     centre = np.array(polygon.geometry.centroid.coords[0], dtype=np.float64)
     widths = hand.widths(width_step_mm)
     empty = HandMaps(polygon, centre, hand, grid, n_b, certified, supersample, widths, ())
-    results = [empty.cage(k) for k in range(len(widths))]
-    kept = {k: WidthMap.from_result(r) for k, r in enumerate(results) if len(r.regions)}
-    return dataclasses.replace(empty, regions=tuple(r.regions for r in results), _maps=kept)
+    regions = tuple(empty.cage(k).regions for k in range(len(widths)))
+    return dataclasses.replace(empty, regions=regions)
 
 
 def write_cspace(path: str | Path, maps: HandMaps) -> None:
