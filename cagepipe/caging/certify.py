@@ -41,6 +41,10 @@ then outermost first:
 3. Otherwise the uncertain boxes along the leak are split (next level) and the search runs
    again; when the leak runs through floor boxes only and no exact path is found, or after
    `Refinement.max_rounds` rounds, the answer is **undecided**, with the level reached.
+   The first rounds search the whole component again; later ones go on with the search kept
+   from the round before (only what the splits changed is searched again) and split several
+   leaks each (1, 2, 4, ... up to 64), so that leaks closing only at the floor, one after
+   another, are decided within the rounds (`_Sweep`).
 
 Box statuses are kept in dense blocks of 8 × 8 × 8 boxes per level, allocated where a coarser
 box is split (`_Partition`).
@@ -77,6 +81,8 @@ WALL, UNCERTAIN, FREE = 0, 1, 2
 
 _EPS_MM = 1e-9
 _EXHAUSTED, _REACHED_FAR, _CAPPED = 0, 1, 2
+_FRESH_ROUNDS = 4  # rounds that search the whole component again (cheaper while it is small)
+_LEAKS_PER_ROUND = 64  # at most, leaks split together in a later round (1, 2, 4, ...)
 
 
 class CertifyError(CagepipeError, ValueError):
@@ -98,8 +104,9 @@ class Refinement:
     leak_reach : int
         Boxes around a leak's path that are split with it (larger: fewer, costlier rounds).
     max_rounds : int
-        Leak refinements (search, split along the leak, search again) before the answer
-        counts as undecided at the level reached.
+        Leak refinement rounds (search, split along the leaks, search again) before the
+        answer counts as undecided at the level reached; from the fifth round on, a round
+        splits up to 2^(round - 5) leaks (at most 64).
     escape_chains : int
         Chains of boxes tried for an exact escape once the leak runs through finest-level
         boxes (a chain's boxes where no free configuration is found are left out of the
@@ -611,6 +618,270 @@ def _mark(win, table, split, boxes):
     return new
 
 
+@numba.njit(cache=True)
+def _touching(
+    field, offsets, r_f, rho, cell, dth, nth, extent, th0, coarsest, finest,
+    win, table, status, split, m, t, i, j, out, stack,
+):  # fmt: skip
+    """Write to `out` (rows level, t, i, j, status) the partition boxes whose closures meet
+    box (m, t, i, j) (26 directions; a neighbour may be coarser or finer), in the order
+    `_search` visits them; returns how many. `stack`: (_ROOM, 4) scratch."""
+    count = 0
+    for dt in range(-1, 2):
+        for di in range(-1, 2):
+            for dj in range(-1, 2):
+                if dt == 0 and di == 0 and dj == 0:
+                    continue
+                tn = (t + dt) % nth[m]
+                inb = i + di
+                jn = j + dj
+                start = m
+                for a in range(coarsest, m):
+                    s = m - a
+                    st, fin = _known(win, table, status, split, finest, a, tn >> s, inb >> s,
+                                     jn >> s)  # fmt: skip
+                    if st < 0:
+                        st, fin = _final(
+                            field, offsets, r_f, rho, cell, dth, extent, th0,
+                            win, table, status, split, finest, a, tn >> s, inb >> s, jn >> s,
+                        )  # fmt: skip
+                    if fin:
+                        start = a
+                        break
+                s = m - start
+                stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = (
+                    start,
+                    tn >> s,
+                    inb >> s,
+                    jn >> s,
+                )
+                depth = 1
+                while depth > 0:
+                    depth -= 1
+                    lb, tb, ib, jb = (
+                        stack[depth, 0],
+                        stack[depth, 1],
+                        stack[depth, 2],
+                        stack[depth, 3],
+                    )
+                    st, fin = _known(win, table, status, split, finest, lb, tb, ib, jb)
+                    if st < 0:
+                        st, fin = _final(
+                            field, offsets, r_f, rho, cell, dth, extent, th0,
+                            win, table, status, split, finest, lb, tb, ib, jb,
+                        )  # fmt: skip
+                    if fin:
+                        out[count, 0], out[count, 1], out[count, 2] = lb, tb, ib
+                        out[count, 3], out[count, 4] = jb, st
+                        count += 1
+                        continue
+                    for ca in range(2):
+                        if (dt == 1 and ca == 1) or (dt == -1 and ca == 0):
+                            continue
+                        for cb in range(2):
+                            if (di == 1 and cb == 1) or (di == -1 and cb == 0):
+                                continue
+                            for cc in range(2):
+                                if (dj == 1 and cc == 1) or (dj == -1 and cc == 0):
+                                    continue
+                                stack[depth, 0], stack[depth, 1] = lb + 1, 2 * tb + ca
+                                stack[depth, 2], stack[depth, 3] = 2 * ib + cb, 2 * jb + cc
+                                depth += 1
+    return count
+
+
+@numba.njit(cache=True, inline="always")
+def _before(k1, i1, k2, i2):
+    """heapq's order of entries (key, row)."""
+    return k1 < k2 or (k1 == k2 and i1 < i2)
+
+
+@numba.njit(cache=True)
+def _heap_push(keys, rows, size, key, row):
+    """Push (key, row) on the binary heap keys/rows[:size]; returns the new size."""
+    pos = size
+    while pos > 0:
+        up = (pos - 1) >> 1
+        if not _before(key, row, keys[up], rows[up]):
+            break
+        keys[pos], rows[pos] = keys[up], rows[up]
+        pos = up
+    keys[pos], rows[pos] = key, row
+    return size + 1
+
+
+@numba.njit(cache=True)
+def _heap_pop(keys, rows, size):
+    """Pop the least entry of the heap keys/rows[:size]; returns (key, row, new size)."""
+    key, row = keys[0], rows[0]
+    size -= 1
+    last_key, last_row = keys[size], rows[size]
+    pos = 0
+    while True:
+        child = 2 * pos + 1
+        if child >= size:
+            break
+        if child + 1 < size and _before(keys[child + 1], rows[child + 1], keys[child], rows[child]):
+            child += 1
+        if not _before(keys[child], rows[child], last_key, last_row):
+            break
+        keys[pos], rows[pos] = keys[child], rows[child]
+        pos = child
+    if size > 0:
+        keys[pos], rows[pos] = last_key, last_row
+    return key, row, size
+
+
+_FULL = 3  # `_sweep` ran out of room in its arrays: grow them and call it again
+_ROOM = 4096  # rows and heap entries one expansion may add at most
+
+
+@numba.njit(cache=True)
+def _sweep(
+    field, offsets, r_f, rho, cell, dth, nth, extent, th0, coarsest, finest,
+    centre_x, centre_y, far_reach, seeds, cap, win, table, status, split, visit,
+    rows, parent, cost, alive, waiting, heap_key, heap_row, state,
+):  # fmt: skip
+    """Go on with the weighted best-first search of non-wall boxes (26-connected) kept in
+    rows/parent/cost/alive[:state[0]] and its heap[:state[1]] (`_search`'s order: fewest
+    uncertain boxes, then outermost first); state[2] counts the alive rows. `visit[slot]` is
+    1 + the alive row of a box, -1 for a box cut out for the round, 0 otherwise; a row that
+    meets a cut box is flagged `waiting` (expanded again when the cut boxes are put back).
+    Returns (outcome, far row or -1); _FULL when the arrays lack room (nothing lost)."""
+    n, hn, count = state[0], state[1], state[2]
+    for s in range(seeds.shape[0]):
+        lv, t, i, j = seeds[s, 0], seeds[s, 1], seeds[s, 2], seeds[s, 3]
+        slot = _slot(win, table, lv, t, i, j)
+        if (slot >= 0 and visit[slot] != 0) or n + 1 > rows.shape[0]:
+            continue
+        st = _status(field, offsets, r_f, rho, cell, dth, extent, th0, win, table, status,
+                     lv, t, i, j)  # fmt: skip
+        if st < 1:
+            continue
+        rows[n, 0], rows[n, 1], rows[n, 2], rows[n, 3], rows[n, 4] = lv, t, i, j, st
+        parent[n], cost[n], alive[n], waiting[n] = -1, 1e4 if st == 1 else 0.0, True, False
+        if slot >= 0:
+            visit[slot] = n + 1
+        x = -extent + (i + 0.5) * cell[lv] - centre_x
+        y = -extent + (j + 0.5) * cell[lv] - centre_y
+        hn = _heap_push(heap_key, heap_row, hn, cost[n] - np.hypot(x, y), np.int64(n))
+        n += 1
+        count += 1
+    found = np.empty((_ROOM, 5), dtype=np.int64)
+    stack = np.empty((_ROOM, 4), dtype=np.int64)
+    outcome, far = 0, np.int64(-1)
+    while hn > 0:
+        if n + _ROOM > rows.shape[0] or hn + _ROOM > heap_key.shape[0]:
+            outcome = _FULL
+            break
+        key, idx, hn = _heap_pop(heap_key, heap_row, hn)
+        if not alive[idx]:
+            continue
+        m, t, i, j = rows[idx, 0], rows[idx, 1], rows[idx, 2], rows[idx, 3]
+        if cost[idx] - key >= far_reach + cell[m]:
+            outcome, far = 1, idx
+            break
+        if count > cap:
+            hn = _heap_push(heap_key, heap_row, hn, key, idx)
+            outcome = 2
+            break
+        touching = _touching(field, offsets, r_f, rho, cell, dth, nth, extent, th0,
+                             coarsest, finest, win, table, status, split, m, t, i, j, found,
+                             stack)  # fmt: skip
+        for f in range(touching):
+            lb, tb, ib, jb, st = found[f, 0], found[f, 1], found[f, 2], found[f, 3], found[f, 4]
+            if st < 1:
+                continue
+            slot = _slot(win, table, lb, tb, ib, jb)
+            if slot >= 0:
+                if visit[slot] == -1:
+                    waiting[idx] = True
+                if visit[slot] != 0:
+                    continue
+                visit[slot] = n + 1
+            rows[n, 0], rows[n, 1], rows[n, 2], rows[n, 3], rows[n, 4] = lb, tb, ib, jb, st
+            parent[n], alive[n], waiting[n] = idx, True, False
+            cost[n] = cost[idx] + (1e4 if st == 1 else 0.0)
+            x = -extent + (ib + 0.5) * cell[lb] - centre_x
+            y = -extent + (jb + 0.5) * cell[lb] - centre_y
+            hn = _heap_push(heap_key, heap_row, hn, cost[n] - np.hypot(x, y), np.int64(n))
+            n += 1
+            count += 1
+    state[0], state[1], state[2] = n, hn, count
+    return outcome, far
+
+
+@numba.njit(cache=True)
+def _repair(
+    field, offsets, r_f, rho, cell, dth, nth, extent, th0, coarsest, finest,
+    centre_x, centre_y, win, table, status, split, visit, rows, parent, cost, alive,
+    heap_key, heap_row, state, cut, splits,
+):  # fmt: skip
+    """Drop from the kept search the rows of the uncertain boxes in `cut` (then cut out for
+    the round: visit -1), with `splits` also those of boxes split since (no longer partition
+    boxes), and every row reached through a dropped one; the kept rows that touch a dropped
+    box are pushed on the heap again (expanded again, they find what replaced it). Returns
+    the slots cut out."""
+    n, hn = state[0], state[1]
+    dropped = np.zeros(n, dtype=np.bool_)
+    blocked = [np.int64(0) for _ in range(0)]
+    first = n
+    for c in range(cut.shape[0]):
+        slot = _slot(win, table, cut[c, 0], cut[c, 1], cut[c, 2], cut[c, 3])
+        if slot < 0 or status[slot] == 0 or status[slot] == 2 or visit[slot] == -1:
+            continue
+        if visit[slot] > 0:
+            dropped[visit[slot] - 1] = True
+            first = min(first, visit[slot] - 1)
+        visit[slot] = -1
+        blocked.append(slot)
+    if splits:
+        for r in range(n):
+            if not alive[r] or rows[r, 4] != 1 or rows[r, 0] >= finest:
+                continue
+            slot = _slot(win, table, rows[r, 0], rows[r, 1], rows[r, 2], rows[r, 3])
+            if slot >= 0 and split[slot] != 0:
+                dropped[r] = True
+                first = min(first, r)
+    for r in range(first, n):
+        if alive[r] and not dropped[r] and parent[r] >= 0 and dropped[parent[r]]:
+            dropped[r] = True
+    for r in range(first, n):
+        if not dropped[r]:
+            continue
+        alive[r] = False
+        state[2] -= 1
+        slot = _slot(win, table, rows[r, 0], rows[r, 1], rows[r, 2], rows[r, 3])
+        if slot >= 0 and visit[slot] == r + 1:
+            visit[slot] = 0
+    queued = np.zeros(n, dtype=np.bool_)
+    found = np.empty((_ROOM, 5), dtype=np.int64)
+    stack = np.empty((_ROOM, 4), dtype=np.int64)
+    for d in range(first, n):
+        if not dropped[d]:
+            continue
+        touching = _touching(field, offsets, r_f, rho, cell, dth, nth, extent, th0, coarsest,
+                             finest, win, table, status, split, rows[d, 0], rows[d, 1],
+                             rows[d, 2], rows[d, 3], found, stack)  # fmt: skip
+        for f in range(touching):
+            lb, tb, ib, jb = found[f, 0], found[f, 1], found[f, 2], found[f, 3]
+            slot = _slot(win, table, lb, tb, ib, jb)
+            if slot < 0 or visit[slot] <= 0:
+                continue
+            r = visit[slot] - 1
+            if not alive[r] or queued[r] or hn >= heap_key.shape[0]:
+                continue
+            queued[r] = True
+            x = -extent + (ib + 0.5) * cell[lb] - centre_x
+            y = -extent + (jb + 0.5) * cell[lb] - centre_y
+            hn = _heap_push(heap_key, heap_row, hn, cost[r] - np.hypot(x, y), np.int64(r))
+    state[1] = hn
+    out = np.empty(len(blocked), dtype=np.int64)
+    for b in range(len(blocked)):
+        out[b] = blocked[b]
+    return out
+
+
 def _rho(geom: _Geometry, level: Level) -> np.ndarray:
     radius = np.hypot(*geom.offsets.T)
     return level.cell_mm / np.sqrt(2) + 2 * radius * np.sin(level.dtheta_rad / 4)
@@ -698,6 +969,7 @@ class _Partition:
         self.split = np.zeros(n0 * 512, dtype=np.int8)
         self.stamp = np.zeros(n0 * 512, dtype=np.int32)
         self.stamps = 0
+        self.visit = np.zeros(n0 * 512, dtype=np.int32)  # the kept search's rows (_Sweep)
         self.found: dict = {}  # box → configuration found in it by the exact escape search
         self.blocked_mm: float | None = None  # see Certificate.blocked_clearance_mm
 
@@ -732,17 +1004,24 @@ class _Partition:
             )
             self.split = np.concatenate([self.split, np.zeros(size - len(self.split), np.int8)])
             self.stamp = np.concatenate([self.stamp, np.zeros(size - len(self.stamp), np.int32)])
+            self.visit = np.concatenate([self.visit, np.zeros(size - len(self.visit), np.int32)])
 
-    def mark(self, boxes: np.ndarray, *, reach: int) -> int:
-        """Split the uncertain boxes (level, t, i, j, status) above the finest level, and the
-        same-level boxes up to `reach` boxes around each; returns how many were new."""
+    def around(self, boxes: np.ndarray, *, reach: int) -> np.ndarray:
+        """(N, 4) the uncertain boxes (level, t, i, j, status) above the finest level and the
+        same-level boxes up to `reach` boxes around each (what `mark` splits)."""
         boxes = boxes[(boxes[:, 4] == UNCERTAIN) & (boxes[:, 0] < self.finest)]
+        boxes = np.unique(boxes, axis=0)  # leaks found in one round share boxes
         if reach and len(boxes):
             r = range(-reach, reach + 1)
             d = np.array([(0, a, b, c, 0) for a in r for b in r for c in r])
             boxes = (boxes[:, None, :] + d[None]).reshape(-1, 5)
             boxes[:, 1] %= self.nth[boxes[:, 0]]
-        boxes = boxes[:, :4].astype(np.int64)
+        return boxes[:, :4].astype(np.int64)
+
+    def mark(self, boxes: np.ndarray, *, reach: int) -> int:
+        """Split the uncertain boxes (level, t, i, j, status) above the finest level, and the
+        same-level boxes up to `reach` boxes around each; returns how many were new."""
+        boxes = self.around(boxes, reach=reach)
         if not len(boxes):
             return 0
         # one row per block is enough to allocate it
@@ -859,6 +1138,113 @@ class _Partition:
         return lo, lo + np.stack([c, c, d], axis=-1)
 
 
+class _Sweep:
+    """The weighted search of one certification, kept from round to round: a round goes on
+    from where the last one stopped and searches again only what the splits changed (the
+    rows of split boxes and every row reached through them are dropped, and the kept rows
+    that touch them are expanded again).
+
+    Its rows are closed under adjacency when the search is exhausted (every kept row was
+    expanded after its last change), so an exhausted search without a far box proves the
+    cage of every box it holds: q's component and, after rows were dropped, possibly a few
+    pieces cut off from it (caged as well)."""
+
+    def __init__(self, part: _Partition, q: np.ndarray, cap: int) -> None:
+        self.part, self.q, self.cap = part, q, cap
+        size = 1 << 10
+        self.rows = np.zeros((size, 5), dtype=np.int64)
+        self.parent = np.zeros(size, dtype=np.int64)
+        self.cost = np.zeros(size)
+        self.alive = np.zeros(size, dtype=bool)
+        self.waiting = np.zeros(size, dtype=bool)
+        self.heap_key = np.zeros(size)
+        self.heap_row = np.zeros(size, dtype=np.int64)
+        self.state = np.zeros(3, dtype=np.int64)  # rows, heap entries, alive rows
+        self.blocked: list[np.ndarray] = []  # slots cut out this round
+
+    def _args(self) -> tuple:
+        p, g = self.part, self.part.geom
+        return (p.field, g.offsets, g.finger_radius_mm, p.rho, p.cell, p.dth, p.nth,
+                p.levels[0].extent_mm, p.levels[0].theta0_rad, p.coarsest, p.finest,
+                float(g.centre[0]), float(g.centre[1]))  # fmt: skip
+
+    def _grow(self) -> None:
+        def bigger(a: np.ndarray) -> np.ndarray:
+            out = np.zeros((2 * len(a), *a.shape[1:]), dtype=a.dtype)
+            out[: len(a)] = a
+            return out
+
+        if self.state[0] + _ROOM > len(self.rows):
+            self.rows, self.parent, self.cost, self.alive, self.waiting = map(
+                bigger, (self.rows, self.parent, self.cost, self.alive, self.waiting)
+            )
+        if self.state[1] + _ROOM > len(self.heap_key):
+            self.heap_key, self.heap_row = bigger(self.heap_key), bigger(self.heap_row)
+
+    def run(self) -> _Search:
+        """Search on until a far box (its chain in `_Search.far`), exhaustion or the cap."""
+        p = self.part
+        seed = p.owner(self.q)[None, :]  # skipped while its row is kept
+        while True:
+            self._grow()
+            outcome, far = _sweep(
+                *self._args(), p.far_reach, seed, self.cap, p.win, p.table, p.status, p.split,
+                p.visit, self.rows, self.parent, self.cost, self.alive, self.waiting,
+                self.heap_key, self.heap_row, self.state,
+            )  # fmt: skip
+            if outcome != _FULL:
+                break
+        n = int(self.state[0])
+        return _Search(int(outcome), self.rows[:n], self.parent[:n], int(far))
+
+    @property
+    def empty(self) -> bool:
+        """No row is kept."""
+        return self.state[2] == 0
+
+    def component(self) -> _Search:
+        """The exhausted search's boxes as a search result (kept rows only)."""
+        keep = np.flatnonzero(self.alive[: self.state[0]])
+        return _Search(_EXHAUSTED, self.rows[keep], np.full(len(keep), -1), -1)
+
+    def _drop(self, cut: np.ndarray, *, splits: bool) -> np.ndarray:
+        p = self.part
+        while len(self.heap_key) < self.state[1] + self.state[0] + 1:
+            self.heap_key = np.concatenate([self.heap_key, np.zeros_like(self.heap_key)])
+            self.heap_row = np.concatenate([self.heap_row, np.zeros_like(self.heap_row)])
+        return _repair(
+            *self._args(), p.win, p.table, p.status, p.split, p.visit, self.rows, self.parent,
+            self.cost, self.alive, self.heap_key, self.heap_row, self.state,
+            np.ascontiguousarray(cut, dtype=np.int64).reshape(-1, 4), splits,
+        )  # fmt: skip
+
+    def cut(self, boxes: np.ndarray) -> None:
+        """Take the uncertain boxes among `boxes` (level, t, i, j) out of the search until
+        `refresh` (their rows and the rows reached through them dropped), so that it finds
+        the next leak elsewhere."""
+        self.blocked.append(self._drop(boxes, splits=False))
+
+    def refresh(self) -> None:
+        """After splits: put the cut boxes back, expand again the rows that met them, and
+        drop the rows of split boxes (and what was reached through them)."""
+        p, n = self.part, int(self.state[0])
+        if self.blocked:
+            slots = np.concatenate(self.blocked)
+            p.visit[slots[p.visit[slots] == -1]] = 0
+        self.blocked = []
+        again = np.flatnonzero(self.waiting[:n] & self.alive[:n])
+        self.waiting[:n] = False
+        lo, hi = p.extents(self.rows[again])
+        keys = self.cost[again] - np.hypot(*(0.5 * (lo[:, :2] + hi[:, :2]) - p.geom.centre).T)
+        for key, row in zip(keys, again, strict=True):  # few: the rows that met a cut box
+            while self.state[1] >= len(self.heap_key):
+                self.heap_key = np.concatenate([self.heap_key, np.zeros_like(self.heap_key)])
+                self.heap_row = np.concatenate([self.heap_row, np.zeros_like(self.heap_row)])
+            self.state[1] = _heap_push(self.heap_key, self.heap_row, int(self.state[1]),
+                                       float(key), int(row))  # fmt: skip
+        self._drop(np.zeros((0, 4), dtype=np.int64), splits=True)
+
+
 def _path_to(part: _Partition, search: _Search, start: np.ndarray) -> tuple:
     """Polyline from `start` through the boxes to the far box: each step goes through the
     meeting patch of two consecutive (closed) boxes, θ unwrapped. Returns the points, per
@@ -900,8 +1286,8 @@ def _exact_escape(
     """An exact escape through the chain of `search` (`escape.exact_chain`); the boxes where
     it fails are left out (taken as walls for this search only) and the non-wall search is
     run again for another chain, up to `attempts` chains. `current`: `search` is the
-    weighted search from q on the partition as it is (else it is run again when
-    attempts > 1)."""
+    weighted search from q on the partition as it is, fresh or kept (`_Sweep`; else it is
+    run again when attempts > 1)."""
     g = part.geom
     saved = []
     blocked = -np.inf
@@ -1012,27 +1398,87 @@ def certify(
 
 def _decide(part: _Partition, q: np.ndarray, refinement: Refinement):
     """Refine the partition along the leaks of the non-wall component until q is proven
-    caged or escaping, or the leak runs through finest-level boxes only."""
-    cap = refinement.max_boxes
-    for _ in range(refinement.max_rounds):
-        walls = part.search(part.owner(q)[None, :], connect26=True, cap=cap, weighted=True)
-        if walls.outcome == _EXHAUSTED and len(walls.boxes):
-            return CAGE, _polish(part, q, walls, refinement), None
-        if walls.outcome != _REACHED_FAR:
-            return UNDECIDED, None, None
-        leak = walls.boxes[_chain(walls)]
-        coarse = np.any((leak[:, 4] == UNCERTAIN) & (leak[:, 0] < part.finest))
-        attempts = 1 if coarse else refinement.escape_chains
-        escape = _exact_escape(part, q, walls, attempts=attempts, cap=cap, current=True)
-        if escape is not None:
-            return ESCAPE, None, escape
-        if part.mark(leak, reach=refinement.leak_reach) == 0:
-            if coarse:  # the window budget is spent: the last chance is an exact path
-                escape = _exact_escape(part, q, walls, attempts=refinement.escape_chains, cap=cap)
-                if escape is not None:
-                    return ESCAPE, None, escape
-            return UNDECIDED, None, None
+    caged or escaping, or the leak runs through finest-level boxes only.
+
+    The first `_FRESH_ROUNDS` rounds search the whole component again and split one leak
+    (`_fresh_round`); the later ones go on with a search kept from round to round and split
+    several leaks each (`_kept_round`)."""
+    sweep = None
+    for n_round in range(refinement.max_rounds):
+        if n_round < _FRESH_ROUNDS:
+            answer = _fresh_round(part, q, refinement)
+        else:
+            sweep = _Sweep(part, q, refinement.max_boxes) if sweep is None else sweep
+            answer = _kept_round(part, q, sweep, n_round - _FRESH_ROUNDS, refinement)
+        if answer is not None:
+            return answer
     return UNDECIDED, None, None
+
+
+def _fresh_round(part: _Partition, q: np.ndarray, refinement: Refinement) -> tuple | None:
+    """Search the non-wall component from q; a cage when it is exhausted, else the leak's
+    exact escape or its split (None: go on)."""
+    cap = refinement.max_boxes
+    walls = part.search(part.owner(q)[None, :], connect26=True, cap=cap, weighted=True)
+    if walls.outcome == _EXHAUSTED and len(walls.boxes):
+        return CAGE, _polish(part, q, walls, refinement), None
+    if walls.outcome != _REACHED_FAR:
+        return UNDECIDED, None, None
+    leak = walls.boxes[_chain(walls)]
+    coarse = np.any((leak[:, 4] == UNCERTAIN) & (leak[:, 0] < part.finest))
+    attempts = 1 if coarse else refinement.escape_chains
+    escape = _exact_escape(part, q, walls, attempts=attempts, cap=cap, current=True)
+    if escape is not None:
+        return ESCAPE, None, escape
+    if part.mark(leak, reach=refinement.leak_reach) == 0:
+        if coarse:  # the window budget is spent: the last chance is an exact path
+            escape = _exact_escape(part, q, walls, attempts=refinement.escape_chains, cap=cap)
+            if escape is not None:
+                return ESCAPE, None, escape
+        return UNDECIDED, None, None
+    return None
+
+
+def _kept_round(
+    part: _Partition, q: np.ndarray, sweep: _Sweep, k: int, refinement: Refinement
+) -> tuple | None:
+    """Go on with the kept search (`_Sweep`): each leak found is cut out (the uncertain
+    boxes around its last splittable box taken out of the search) and the search goes on
+    for another, up to 2^k leaks (at most `_LEAKS_PER_ROUND`); then they are all split and
+    the search is refreshed. The first leak is tried for an exact escape. A cage when the
+    search is exhausted without a leak (None: go on)."""
+    cap = refinement.max_boxes
+    leaks: list[np.ndarray] = []
+    most = min(2**k, _LEAKS_PER_ROUND)
+    while len(leaks) < most:
+        walls = sweep.run()
+        if walls.outcome != _REACHED_FAR:
+            break
+        leak = walls.boxes[_chain(walls)]
+        splittable = leak[(leak[:, 4] == UNCERTAIN) & (leak[:, 0] < part.finest)]
+        if not len(splittable):  # through floor boxes only: an exact escape or nothing
+            escape = _exact_escape(part, q, walls, attempts=refinement.escape_chains, cap=cap,
+                                   current=True)  # fmt: skip
+            return (UNDECIDED, None, None) if escape is None else (ESCAPE, None, escape)
+        if not leaks:
+            escape = _exact_escape(part, q, walls, attempts=1, cap=cap, current=True)
+            if escape is not None:
+                return ESCAPE, None, escape
+        leaks.append(leak)
+        if len(leaks) < most:  # the way out: the uncertain boxes around its last box
+            sweep.cut(part.around(splittable[-1:], reach=refinement.leak_reach))
+    if walls.outcome == _CAPPED:
+        return UNDECIDED, None, None
+    if not leaks:
+        if sweep.empty:
+            return UNDECIDED, None, None
+        return CAGE, _polish(part, q, sweep.component(), refinement), None
+    if part.mark(np.concatenate(leaks), reach=refinement.leak_reach) == 0:
+        # the window budget is spent: the last chance is an exact path
+        escape = _exact_escape(part, q, walls, attempts=refinement.escape_chains, cap=cap)
+        return (UNDECIDED, None, None) if escape is None else (ESCAPE, None, escape)
+    sweep.refresh()
+    return None
 
 
 def _chain(search: _Search) -> np.ndarray:

@@ -76,6 +76,24 @@ def test_disk_just_outside_the_window_is_a_proven_escape(radius):
     assert 0 < cert.escape.narrowest_gap_mm < 2.0
 
 
+@pytest.mark.parametrize("width", [67.0, 68.0])
+def test_disk_near_the_window_edge_is_a_proven_cage_with_the_default_rounds(width):
+    # the 60 mm disk is caged for 63.2 < w < 70 mm; 2–3 mm from the upper edge its leaks
+    # close only at the finest levels, through ~50 of them: the rounds after the first few
+    # go on with the kept search and split several leaks each
+    lo, hi = disk_window(30.0)
+    assert lo < width < hi
+    cert = certify(disk(30.0), rectangle(width, H, R_F), np.zeros(3), refinement=Refinement())
+    assert cert.proof == CAGE
+    assert cert.region_volume_mm2_rad > 0
+    # a fresh search of the final partition from q is exhausted inside the proven boxes
+    part = cert.region.partition
+    fresh = part.search(part.owner(np.zeros(3))[None, :], connect26=True, cap=10**7)
+    assert fresh.outcome == 0
+    proven = {tuple(b) for b in cert.region.boxes.tolist()}
+    assert {tuple(b) for b in fresh.boxes[:, :4].tolist()} <= proven
+
+
 def polyline_samples(path: np.ndarray, reach_mm: float, step_mm: float) -> np.ndarray:
     """Points along the polyline with no finger moving more than about step_mm between two."""
     pieces = []
