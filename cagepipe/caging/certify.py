@@ -625,7 +625,8 @@ def _touching(
 ):  # fmt: skip
     """Write to `out` (rows level, t, i, j, status) the partition boxes whose closures meet
     box (m, t, i, j) (26 directions; a neighbour may be coarser or finer), in the order
-    `_search` visits them; returns how many. `stack`: (_ROOM, 4) scratch."""
+    `_search` visits them; returns how many (at most `_room`). `stack`: (`_room`, 4)
+    scratch."""
     count = 0
     for dt in range(-1, 2):
         for di in range(-1, 2):
@@ -733,7 +734,14 @@ def _heap_pop(keys, rows, size):
 
 
 _FULL = 3  # `_sweep` ran out of room in its arrays: grow them and call it again
-_ROOM = 4096  # rows and heap entries one expansion may add at most
+
+
+@numba.njit(cache=True)
+def _room(coarsest, finest):
+    """Most partition boxes that can touch one box (its faces, edges and corners split down
+    to the finest level): the rows and heap entries one expansion may add."""
+    d = finest - coarsest
+    return 6 * 4**d + 12 * 2**d + 8
 
 
 @numba.njit(cache=True)
@@ -767,11 +775,12 @@ def _sweep(
         hn = _heap_push(heap_key, heap_row, hn, cost[n] - np.hypot(x, y), np.int64(n))
         n += 1
         count += 1
-    found = np.empty((_ROOM, 5), dtype=np.int64)
-    stack = np.empty((_ROOM, 4), dtype=np.int64)
+    room = _room(coarsest, finest)
+    found = np.empty((room, 5), dtype=np.int64)
+    stack = np.empty((room, 4), dtype=np.int64)
     outcome, far = 0, np.int64(-1)
     while hn > 0:
-        if n + _ROOM > rows.shape[0] or hn + _ROOM > heap_key.shape[0]:
+        if n + room > rows.shape[0] or hn + room > heap_key.shape[0]:
             outcome = _FULL
             break
         key, idx, hn = _heap_pop(heap_key, heap_row, hn)
@@ -855,8 +864,9 @@ def _repair(
         if slot >= 0 and visit[slot] == r + 1:
             visit[slot] = 0
     queued = np.zeros(n, dtype=np.bool_)
-    found = np.empty((_ROOM, 5), dtype=np.int64)
-    stack = np.empty((_ROOM, 4), dtype=np.int64)
+    room = _room(coarsest, finest)
+    found = np.empty((room, 5), dtype=np.int64)
+    stack = np.empty((room, 4), dtype=np.int64)
     for d in range(first, n):
         if not dropped[d]:
             continue
@@ -1174,11 +1184,12 @@ class _Sweep:
             out[: len(a)] = a
             return out
 
-        if self.state[0] + _ROOM > len(self.rows):
+        room = int(_room(self.part.coarsest, self.part.finest))
+        if self.state[0] + room > len(self.rows):
             self.rows, self.parent, self.cost, self.alive, self.waiting = map(
                 bigger, (self.rows, self.parent, self.cost, self.alive, self.waiting)
             )
-        if self.state[1] + _ROOM > len(self.heap_key):
+        if self.state[1] + room > len(self.heap_key):
             self.heap_key, self.heap_row = bigger(self.heap_key), bigger(self.heap_row)
 
     def run(self) -> _Search:
