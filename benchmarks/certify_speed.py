@@ -64,7 +64,8 @@ def main() -> None:
     grid, hand = Grid(), Hand()
     a = np.linspace(0, 2 * np.pi, 96, endpoint=False)
     disk = Polygon(np.c_[30 * np.cos(a), 30 * np.sin(a)])
-    certify(disk, hand.formation(66.0), np.zeros(3), grid=grid)  # compile the kernels
+    for w in (66.0, 67.0):  # compile the kernels (67 mm: rounds with the kept search too)
+        certify(disk, hand.formation(w), np.zeros(3), grid=grid)
 
     rows = []
     for w in (64.0, 66.0, 68.0, 72.0, 76.0):

@@ -824,20 +824,22 @@ def _sweep(
 def _repair(
     field, offsets, r_f, rho, cell, dth, nth, extent, th0, coarsest, finest,
     centre_x, centre_y, win, table, status, split, visit, rows, parent, cost, alive,
-    heap_key, heap_row, state, cut, splits,
+    heap_key, heap_row, state, cut, any_status, splits,
 ):  # fmt: skip
-    """Drop from the kept search the rows of the uncertain boxes in `cut` (then cut out for
-    the round: visit -1), with `splits` also those of boxes split since (no longer partition
-    boxes), and every row reached through a dropped one; the kept rows that touch a dropped
-    box are pushed on the heap again (expanded again, they find what replaced it). Returns
-    the slots cut out."""
+    """Drop from the kept search the rows of the uncertain boxes in `cut` (of any status
+    with `any_status`; then cut out for the round: visit -1), with `splits` also those of
+    boxes split since (no longer partition boxes), and every row reached through a dropped
+    one; the kept rows that touch a dropped box are pushed on the heap again (expanded
+    again, they find what replaced it). Returns the slots cut out."""
     n, hn = state[0], state[1]
     dropped = np.zeros(n, dtype=np.bool_)
     blocked = [np.int64(0) for _ in range(0)]
     first = n
     for c in range(cut.shape[0]):
         slot = _slot(win, table, cut[c, 0], cut[c, 1], cut[c, 2], cut[c, 3])
-        if slot < 0 or status[slot] == 0 or status[slot] == 2 or visit[slot] == -1:
+        if slot < 0 or visit[slot] == -1:
+            continue
+        if not any_status and (status[slot] == 0 or status[slot] == 2):
             continue
         if visit[slot] > 0:
             dropped[visit[slot] - 1] = True
@@ -1218,7 +1220,7 @@ class _Sweep:
         keep = np.flatnonzero(self.alive[: self.state[0]])
         return _Search(_EXHAUSTED, self.rows[keep], np.full(len(keep), -1), -1)
 
-    def _drop(self, cut: np.ndarray, *, splits: bool) -> np.ndarray:
+    def _drop(self, cut: np.ndarray, *, splits: bool, any_status: bool = False) -> np.ndarray:
         p = self.part
         while len(self.heap_key) < self.state[1] + self.state[0] + 1:
             self.heap_key = np.concatenate([self.heap_key, np.zeros_like(self.heap_key)])
@@ -1226,18 +1228,17 @@ class _Sweep:
         return _repair(
             *self._args(), p.win, p.table, p.status, p.split, p.visit, self.rows, self.parent,
             self.cost, self.alive, self.heap_key, self.heap_row, self.state,
-            np.ascontiguousarray(cut, dtype=np.int64).reshape(-1, 4), splits,
+            np.ascontiguousarray(cut, dtype=np.int64).reshape(-1, 4), any_status, splits,
         )  # fmt: skip
 
-    def cut(self, boxes: np.ndarray) -> None:
-        """Take the uncertain boxes among `boxes` (level, t, i, j) out of the search until
-        `refresh` (their rows and the rows reached through them dropped), so that it finds
-        the next leak elsewhere."""
-        self.blocked.append(self._drop(boxes, splits=False))
+    def cut(self, boxes: np.ndarray, *, any_status: bool = False) -> None:
+        """Take the uncertain boxes among `boxes` (level, t, i, j; all of them with
+        `any_status`) out of the search until `refresh` (their rows and the rows reached
+        through them dropped), so that it finds the next leak elsewhere."""
+        self.blocked.append(self._drop(boxes, splits=False, any_status=any_status))
 
-    def refresh(self) -> None:
-        """After splits: put the cut boxes back, expand again the rows that met them, and
-        drop the rows of split boxes (and what was reached through them)."""
+    def put_back(self) -> None:
+        """Put the cut boxes back and expand again the rows that met them."""
         p, n = self.part, int(self.state[0])
         if self.blocked:
             slots = np.concatenate(self.blocked)
@@ -1253,6 +1254,11 @@ class _Sweep:
                 self.heap_row = np.concatenate([self.heap_row, np.zeros_like(self.heap_row)])
             self.state[1] = _heap_push(self.heap_key, self.heap_row, int(self.state[1]),
                                        float(key), int(row))  # fmt: skip
+
+    def refresh(self) -> None:
+        """After splits: put the cut boxes back (`put_back`) and drop the rows of split
+        boxes (and what was reached through them)."""
+        self.put_back()
         self._drop(np.zeros((0, 4), dtype=np.int64), splits=True)
 
 
@@ -1293,15 +1299,21 @@ def _exact_escape(
     attempts: int,
     cap: int,
     current: bool = False,
+    sweep: _Sweep | None = None,
+    blocked: bool = True,
 ) -> EscapePath | None:
     """An exact escape through the chain of `search` (`escape.exact_chain`); the boxes where
     it fails are left out (taken as walls for this search only) and the non-wall search is
     run again for another chain, up to `attempts` chains. `current`: `search` is the
-    weighted search from q on the partition as it is, fresh or kept (`_Sweep`; else it is
-    run again when attempts > 1)."""
+    weighted search from q on the partition as it is, fresh or kept (else it is run again
+    when attempts > 1). With `sweep` (whose last search `search` is) the boxes are cut out
+    of the kept search and it goes on, instead of a fresh search each chain (the sweep is
+    of no use for the cage proof afterwards). `blocked`: an exhausted search means every way
+    out crosses boxes left out (`Certificate.blocked_clearance_mm`); else (other boxes were
+    cut out of the sweep) those are put back first."""
     g = part.geom
-    saved = []
-    blocked = -np.inf
+    saved, left_out = [], []
+    best = -np.inf
     if attempts > 1 and not current:  # chains through the fewest uncertain boxes
         search = part.search(part.owner(q)[None, :], connect26=True, cap=cap, weighted=True)
     try:
@@ -1319,12 +1331,24 @@ def _exact_escape(
                 return None
             # a box left out for a segment that could not be joined did hold a free one
             found = [part.found.get(tuple(search.boxes[o, :4]), (None, np.inf)) for o in failed]
-            blocked = max(blocked, *(g for _, g in found))
-            saved.append(part.exclude(search.boxes[failed, :4]))
-            search = part.search(part.owner(q)[None, :], connect26=True, cap=cap, weighted=True)
+            best = max(best, *(g for _, g in found))
+            if sweep is None:
+                saved.append(part.exclude(search.boxes[failed, :4]))
+                search = part.search(part.owner(q)[None, :], connect26=True, cap=cap,
+                                     weighted=True)  # fmt: skip
+            else:
+                left_out.append(search.boxes[failed, :4])
+                sweep.cut(left_out[-1], any_status=True)
+                search = sweep.run()
+                if search.outcome == _EXHAUSTED and not blocked:
+                    # the leaks cut out before may hold a way out: only the boxes left out stay
+                    sweep.put_back()
+                    sweep.cut(np.concatenate(left_out), any_status=True)
+                    blocked = True
+                    search = sweep.run()
             if search.outcome == _EXHAUSTED:
                 # every way out crosses a box left out: none holds a free configuration found
-                part.blocked_mm = float(blocked) if blocked <= 0 else None
+                part.blocked_mm = float(best) if blocked and best <= 0 else None
                 return None
             if search.outcome != _REACHED_FAR:
                 return None
@@ -1468,8 +1492,10 @@ def _kept_round(
         leak = walls.boxes[_chain(walls)]
         splittable = leak[(leak[:, 4] == UNCERTAIN) & (leak[:, 0] < part.finest)]
         if not len(splittable):  # through floor boxes only: an exact escape or nothing
+            # the kept search finds the next chains (with leaks cut out before this one, they
+            # are put back once it is exhausted: then every way out crosses boxes left out)
             escape = _exact_escape(part, q, walls, attempts=refinement.escape_chains, cap=cap,
-                                   current=True)  # fmt: skip
+                                   current=True, sweep=sweep, blocked=not leaks)  # fmt: skip
             return (UNDECIDED, None, None) if escape is None else (ESCAPE, None, escape)
         if not leaks:
             escape = _exact_escape(part, q, walls, attempts=1, cap=cap, current=True)
