@@ -92,7 +92,10 @@ def config_defaults(cls: type) -> dict:
             continue
         value = f.default_factory() if f.default is dataclasses.MISSING else f.default
         if dataclasses.is_dataclass(value):
-            value = {k: v for k, v in dataclasses.asdict(value).items()}
+            value = {
+                k: list(v) if isinstance(v, tuple) else v
+                for k, v in dataclasses.asdict(value).items()
+            }
         out[_config_key(cls, f.name)] = list(value) if isinstance(value, tuple) else value
     return out
 

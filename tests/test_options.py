@@ -72,7 +72,8 @@ def test_the_shipped_config_section_builds_its_options(section):
         if isinstance(value, dict) and isinstance(got, dict):  # a flat mapping (replay.physics)
             assert {k: got[k] for k in value} == value
         elif isinstance(value, dict):
-            assert {k: getattr(got, k) for k in value} == value
+            nested = {k: getattr(got, k) for k in value}
+            assert {k: list(v) if isinstance(v, tuple) else v for k, v in nested.items()} == value
         else:
             assert (list(got) if isinstance(got, tuple) else got) == value, key
 

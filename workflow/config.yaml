@@ -29,6 +29,12 @@ study:
   certify_seed: 0
   certify_per_chunk: 50
   certify_retry_rounds: 0
+  certified_design:
+    shapes_per_set: 100
+    seed: 0
+    shapes_per_chunk: 25
+    rows_h_mm: [10, 20, 30, 40]
+    retry_rounds: 64
   sweep:
     min_mm: 10
     max_mm: 80

@@ -1,5 +1,5 @@
-"""`cagepipe study formations|run|tables|figures|certify|certified-tables|claims|rerun`: the
-formation study."""
+"""`cagepipe study formations|run|tables|figures|certify|certified-tables|certify-design|
+certified-design-tables|claims|rerun`: the formation study."""
 
 from __future__ import annotations
 
@@ -127,6 +127,36 @@ def _study_certified_tables(args: argparse.Namespace) -> int:
     return 0
 
 
+def _study_certify_design(args: argparse.Namespace) -> int:
+    from cagepipe.study.certified_design import certify_design_file  # the certifier's kernels
+
+    o = study_options(args).certified_design
+    g = grid_options(args)
+    summary = certify_design_file(
+        args.shards,
+        args.shapes,
+        args.formations,
+        args.out,
+        design=args.design,
+        per_set=args.per_set or o.shapes_per_set,
+        seed=o.seed if args.seed is None else args.seed,
+        chunk=args.chunk,
+        chunk_size=None if args.chunk_size == 0 else args.chunk_size or o.shapes_per_chunk,
+        supersample=g.supersample,
+        retry_rounds=o.retry_rounds if args.retry_rounds is None else args.retry_rounds,
+    )
+    print(json.dumps(summary))
+    return 0
+
+
+def _study_certified_design_tables(args: argparse.Namespace) -> int:
+    from cagepipe.study.certified_design import design_tables_file
+
+    rates = design_tables_file(args.proofs, args.out, args.tables_dir)
+    print(rates.to_string(index=False))
+    return 0
+
+
 def _study_claims(args: argparse.Namespace) -> int:
     table = study.claims_file(
         args.study_tables,
@@ -134,6 +164,7 @@ def _study_claims(args: argparse.Namespace) -> int:
         args.formations,
         args.out,
         certified_tables=args.certified_tables,
+        certified_design_tables=args.certified_design_tables,
     )
     print(table.to_string(index=False))
     return 0
@@ -179,6 +210,8 @@ _STUDY_STEPS: dict[str, Callable[[argparse.Namespace], int]] = {
     "figures": _study_figures,
     "certify": _study_certify,
     "certified-tables": _study_certified_tables,
+    "certify-design": _study_certify_design,
+    "certified-design-tables": _study_certified_design_tables,
     "claims": _study_claims,
     "rerun": _study_rerun,
 }
@@ -320,12 +353,61 @@ def _add_study(sub: argparse._SubParsersAction) -> None:
     ct.add_argument("--study-tables", required=True, metavar="DIR")
     ct.add_argument("--out", required=True, metavar="VERDICTS.parquet")
     ct.add_argument("--tables-dir", required=True, metavar="DIR")
+    dc = steps.add_parser(
+        "certify-design",
+        help="decide per sampled shape whether a design cages it with a proven cage (a chunk)",
+    )
+    dc.add_argument("--shards", nargs="+", required=True, help="the shards of one or more sets")
+    dc.add_argument("--shapes", nargs="+", required=True, metavar="SET.parquet")
+    dc.add_argument("--formations", required=True, metavar="F.json", help="the shards' formations")
+    dc.add_argument(
+        "--design",
+        default="basic",
+        metavar="basic|hMM",
+        help="the basic design or a one-actuator row, e.g. h30 (default basic)",
+    )
+    dcd = d.certified_design
+    dc.add_argument(
+        "--per-set", type=int, default=None, metavar="N", help=f"(default {dcd.shapes_per_set})"
+    )
+    dc.add_argument("--seed", type=int, default=None, help=f"(default {dcd.seed})")
+    dc.add_argument(
+        "--chunk", type=int, default=0, metavar="K", help="chunk of each set's sample (default 0)"
+    )
+    dc.add_argument(
+        "--chunk-size",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"shapes per chunk and set (default {dcd.shapes_per_chunk}; 0: the whole sample)",
+    )
+    dc.add_argument(
+        "--retry-rounds",
+        type=int,
+        default=None,
+        metavar="R",
+        help=f"second pass of the undecided (default {dcd.retry_rounds}; 0: none)",
+    )
+    dc.add_argument("--out", required=True, metavar="CHUNK.parquet")
+    add_grid_arguments(dc)
+    dt = steps.add_parser(
+        "certified-design-tables", help="join design proofs; design-level certified rates"
+    )
+    dt.add_argument("--proofs", nargs="+", required=True, metavar="CHUNK.parquet")
+    dt.add_argument("--out", required=True, metavar="SHAPES.parquet")
+    dt.add_argument("--tables-dir", required=True, metavar="DIR")
     cl = steps.add_parser("claims", help="the paper's claims vs the measured rates")
     cl.add_argument("--study-tables", required=True, metavar="DIR")
     cl.add_argument("--sweep-tables", required=True, metavar="DIR")
     cl.add_argument("--formations", required=True, metavar="F.json")
     cl.add_argument(
         "--certified-tables", default=None, metavar="DIR", help="adds the proven-cage claim"
+    )
+    cl.add_argument(
+        "--certified-design-tables",
+        default=None,
+        metavar="DIR",
+        help="judge the certified 90 %% and 8:3 claims on the design-level rates",
     )
     cl.add_argument("--out", required=True, metavar="claims.md")
     rr_ = steps.add_parser("rerun", help="Rerun summary of a set and its failure examples")

@@ -2,9 +2,10 @@
 
 One schema a file kind: ``plan`` (grasp plans), ``polygon`` (perceived polygons), ``shape_set``
 (shape-set metadata), ``study`` (the study's formation list), ``study_shard`` (a shard's
-metadata), ``study_certified`` (certified verdicts' metadata), ``replay_report`` (a replay's
-report). Writers and readers both call `check`, so a file that breaks its contract is refused
-where it is made and where it is used.
+metadata), ``study_certified`` (certified verdicts' metadata), ``study_certified_design``
+(design proofs' metadata), ``replay_report`` (a replay's report). Writers and readers both
+call `check`, so a file that breaks its contract is refused where it is made and where it is
+used.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ NAMES = (
     "study",
     "study_shard",
     "study_certified",
+    "study_certified_design",
     "replay_report",
 )
 

@@ -81,7 +81,7 @@ _KNOWN = {
     "certify_ms": "certify_ms",
 }
 
-_VERDICT_FAILURES = (CagepipeError, ArithmeticError, LookupError, ValueError, MemoryError)
+VERDICT_FAILURES = (CagepipeError, ArithmeticError, LookupError, ValueError, MemoryError)
 """Failures of one verdict's certification that are recorded (column error), not raised, so
 that one bad verdict does not end a chunk of hundreds."""
 
@@ -185,7 +185,7 @@ def certify_sample(
                 fields = certify_verdict(shape.polygon, formation, result, refinement=retry)
                 record["passes"] = 2
             record |= {_KNOWN.get(k, k): v for k, v in fields.items() if np.isscalar(v)}
-        except _VERDICT_FAILURES as exc:
+        except VERDICT_FAILURES as exc:
             record["error"] = f"{type(exc).__name__}: {exc}"
         record["verdict_ms"] = 1000 * (time.perf_counter() - start)
         record["seeded"] = record["proof"] is not None
@@ -203,7 +203,7 @@ def certify_sample(
     return pd.concat([out, proofs[extra]], axis=1)
 
 
-def _stratified(k: np.ndarray, n: np.ndarray, size: np.ndarray) -> tuple[float, float, float]:
+def stratified_share(k: np.ndarray, n: np.ndarray, size: np.ndarray) -> tuple[float, float, float]:
     """Share and 95 % interval of a stratified sample: k of n per stratum of `size` verdicts.
 
     The share is Σ W_h k_h/n_h with W_h = size_h/Σ size; the interval is Wilson's at the
@@ -231,7 +231,7 @@ def stratified_shares(certified: pd.DataFrame) -> dict[str, tuple[float, float, 
     size = strata["stratum_caged"].first().to_numpy()
     n = strata.size().to_numpy()
     return {
-        p: _stratified(strata["proof"].agg(lambda s, p=p: (s == p).sum()).to_numpy(), n, size)
+        p: stratified_share(strata["proof"].agg(lambda s, p=p: (s == p).sum()).to_numpy(), n, size)
         for p in PROOFS
     }
 

@@ -12,6 +12,10 @@ from cagepipe.stats import wilson
 from cagepipe.study.sizes import SMALL_QUANTILE
 from cagepipe.study.tables import ALL_SETS, BAND_POINTS
 
+DESIGN_BASIC = "basic"
+"""The basic design's name in the design-level table (`cagepipe.study.certified_design.BASIC`;
+that module loads the certifier, so claims does not import it)."""
+
 BAR_RATE = 0.90
 """The paper's bar for a design that does the job: above 90 % of the shapes caged."""
 
@@ -66,7 +70,10 @@ def claims(
     (``certified_shares``, ``certified_basic_rate``): no sampled verdict a proven escape
     (`proven_cage_claim`), and the basic-design and 8:3 claims on certified rates
     (`certified_basic_claim`, `certified_ratio_claim`; needs ``sweep_fixed_h`` in `sweep`),
-    "undetermined" when they hold with undecided verdicts as cages but not as escapes.
+    "undetermined" when they hold with undecided verdicts as cages but not as escapes. With the
+    design-level table (``certified_design_rate``, `cagepipe.study.certified_design`) those two
+    are judged on it (`design_basic_claim`, `design_ratio_claim`) and the product estimator's
+    verdicts follow as detail rows (``…_product``).
 
     Column ``sample`` names the design whose tables a verdict rests on and its shapes per set
     (the study's tables for the study claims, `sweep_design`'s for the sweep claims).
@@ -132,7 +139,12 @@ def claims(
         claim(*tiny_or_thin_claim(study["failure_sizes"]))
     if "certified_shares" in study:
         claim(*proven_cage_claim(study["certified_shares"]))
-    if "certified_basic_rate" in study:
+    design = study.get("certified_design_rate")
+    if design is not None and (design["design"] == DESIGN_BASIC).any():
+        claim(*design_basic_claim(design))
+        if "certified_basic_rate" in study:
+            claim(*_as_detail(certified_basic_claim(study["certified_basic_rate"])))
+    elif "certified_basic_rate" in study:
         claim(*certified_basic_claim(study["certified_basic_rate"]))
     pooled_rows = rows[rows["set"] == ALL_SETS].sort_values("h_mm")
     heights = list(pooled_rows["h_mm"])
@@ -159,11 +171,15 @@ def claims(
         f"{p['band_h_over_D_low']:.3f}..{p['band_h_over_D_high']:.3f}",
         sweep_sample,
     )
+    ratio = None if design is None else design_ratio_claim(design, diameter_mm=diameter_mm)
+    if ratio is not None and ratio[2] is not None:
+        claim(*ratio)
     if "certified_shares" in study and "sweep_fixed_h" in sweep:
-        claim(
+        product = (
             *certified_ratio_claim(sweep["sweep_fixed_h"], study["certified_shares"]),
             f"{sweep_sample}; {_certified_sample(study['certified_shares'])}",
         )
+        claim(*(_as_detail(product) if ratio is not None and ratio[2] is not None else product))
     simplified = comp[comp["design"].str.startswith("simplified")].set_index("set")
     squares = comp[comp["design"].str.startswith("Fig. 1(d)")].set_index("set")
     if len(squares):
@@ -265,6 +281,90 @@ def certified_basic_claim(rates: pd.DataFrame) -> tuple[str, str, bool | str | N
     )
 
 
+def _as_detail(row: tuple) -> tuple:
+    """A certified claim on the product estimator as a detail row beside the design-level one."""
+    key, text, *rest = row
+    return (
+        f"{key}_product",
+        f"detail: the same on the product estimator, which leans low ({text})",
+        *rest,
+    )
+
+
+def _design_cell(r: pd.Series) -> str:
+    """'certified 91.0 % [84.0, 95.2] (undecided as cages 97.0 %; plain 99.0 %)'."""
+    return (
+        f"certified {_pct(r['certified_rate'])} [{100 * r['certified_ci_low']:.1f}, "
+        f"{100 * r['certified_ci_high']:.1f}] (undecided as cages "
+        f"{_pct(r['certified_rate_upper'])}; plain {_pct(r['plain_rate'])})"
+    )
+
+
+def _design_sample(t: pd.DataFrame) -> str:
+    """'certified_design: 100 shapes per set (400)' of one design's rows (indexed by set)."""
+    return _sample("certified_design", t.drop(index=ALL_SETS, errors="ignore")["n_shapes"])
+
+
+def design_basic_claim(rates: pd.DataFrame) -> tuple[str, str, bool | str | None, str, str]:
+    """(key, paper, verdict, measured, sample) of the basic design's 90 % claim on the
+    design-level certified rate (``certified_design_rate``): a shape counts when one of its
+    plain-caged formations is a proven cage; checked with undecided shapes as not caged
+    (certified_rate) and as caged (certified_rate_upper), "undetermined" when the two disagree.
+    The plain rate beside it is on the same sampled shapes."""
+    t = rates[rates["design"] == DESIGN_BASIC].set_index("set")
+    sets = [s for s in t.index if s != ALL_SETS]
+    low, high = t.loc[sets, "certified_rate"], t.loc[sets, "certified_rate_upper"]
+    ok = _bounded(bool((low > BAR_RATE).all()), bool((high > BAR_RATE).all()))
+    measured = "; ".join(
+        f"{s} {_design_cell(t.loc[s])}, undecided {_pct(t.loc[s, 'share_undecided'])}"
+        for s in [*sets, ALL_SETS]
+        if s in t.index
+    )
+    return (
+        "basic_design_above_90_certified",
+        "the basic design cages more than 90 % of every set, with proven cages (a sampled shape "
+        "counts when one of its plain-caged formations is certified a cage)",
+        ok,
+        measured,
+        _design_sample(t),
+    )
+
+
+def design_ratio_claim(
+    rates: pd.DataFrame, *, diameter_mm: float
+) -> tuple[str, str, bool | str | None, str, str] | None:
+    """(key, paper, verdict, measured, sample) of the 8:3 claim on the design-level certified
+    rates of the one-actuator rows (``certified_design_rate``, pooled set): h = 3D/8 holds
+    when its rate lies within `BAND_POINTS` of the best certified row's, checked with undecided
+    shapes as not caged and as caged; verdict None when h = 3D/8 is not a certified row, and
+    None (no claim) when the table has no rows."""
+    t = rates[(rates["design"] != DESIGN_BASIC) & (rates["set"] == ALL_SETS)]
+    if t.empty:
+        return None
+    t = t.set_index("h_mm").sort_index()
+    text = (
+        "the best fixed distance is h = 3D/8, with proven cages (a sampled shape counts for a "
+        "row when one of its plain-caged widths at that h is certified a cage)"
+    )
+    own = rates[rates["design"] == t["design"].iloc[0]].set_index("set")
+    sample = _design_sample(own) + ", rows h = " + "/".join(f"{h:g}" for h in t.index) + " mm"
+    third = [h for h in t.index if abs(h / diameter_mm - 3 / 8) < 1e-9]
+    if not third:
+        return "ratio_8_to_3_certified", text, None, "h = 3D/8 is not a certified row", sample
+    low, high = t["certified_rate"], t["certified_rate_upper"]
+    h38 = third[0]
+    measured = "; ".join(f"h {h:g}: {_design_cell(t.loc[h])}" for h in t.index)
+    measured += (
+        f"; best certified h = {low.idxmax():g} mm (undecided as not caged), "
+        f"{high.idxmax():g} mm (as caged)"
+    )
+    ok = _bounded(
+        bool(low[h38] >= low.max() - BAND_POINTS - 1e-12),
+        bool(high[h38] >= high.max() - BAND_POINTS - 1e-12),
+    )
+    return "ratio_8_to_3_certified", text, ok, measured, sample
+
+
 def certified_ratio_claim(
     fixed_h: pd.DataFrame, shares: pd.DataFrame
 ) -> tuple[str, str, bool | str | None, str]:
@@ -363,10 +463,12 @@ def claims_file(
     out: str | Path,
     *,
     certified_tables: str | Path | None = None,
+    certified_design_tables: str | Path | None = None,
 ) -> pd.DataFrame:
     """`claims` of the study's and the sweep's table folders (and, when given, the certified
     sample's ``certified_shares`` and ``certified_basic_rate`` with the sweep's
-    ``sweep_fixed_h``), written by `write_claims` at `out`."""
+    ``sweep_fixed_h``, and the design-level ``certified_design_rate``), written by
+    `write_claims` at `out`."""
     from cagepipe.study.formations import read_formations
     from cagepipe.study.tables import read_table
 
@@ -379,6 +481,10 @@ def claims_file(
         for name in ("certified_shares", "certified_basic_rate"):
             tables[name] = read_table(certified_tables, name)
         sweep["sweep_fixed_h"] = read_table(sweep_tables, "sweep_fixed_h")
+    if certified_design_tables is not None:
+        tables["certified_design_rate"] = read_table(
+            certified_design_tables, "certified_design_rate"
+        )
     _, _, diameter = read_formations(formations_path)
     # the sweep's design is the name of its result folder (results/study/{design}/tables)
     design = Path(sweep_tables).resolve().parent.name

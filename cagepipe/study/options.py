@@ -52,6 +52,42 @@ class SweepOptions:
 
 
 @dataclass(frozen=True)
+class DesignCertifyOptions:
+    """Design-level certification (``study.certified_design``, target ``certified_design``).
+
+    Attributes
+    ----------
+    shapes_per_set : int
+        Seeded sample of shapes per set whose designs are certified.
+    seed : int
+        Seed of that sample.
+    shapes_per_chunk : int
+        Shapes of a set's sample per job.
+    rows_h_mm : tuple of float
+        One-actuator rows (h fixed, every width of the full sweep) certified beside the basic
+        design (empty: the basic design only).
+    retry_rounds : int
+        Leak refinements of the second pass over a shape's undecided formations when none is a
+        proven cage (0, or not above the certifier's default: no second pass).
+    """
+
+    shapes_per_set: int = 100
+    seed: int = 0
+    shapes_per_chunk: int = 25
+    rows_h_mm: tuple[float, ...] = (10.0, 20.0, 30.0, 40.0)
+    retry_rounds: int = 64
+
+    def __post_init__(self) -> None:
+        s = "study.certified_design"
+        require(self.shapes_per_set >= 1, f"{s}.shapes_per_set", self.shapes_per_set, ">= 1")
+        chunk = self.shapes_per_chunk
+        require(chunk >= 1, f"{s}.shapes_per_chunk", chunk, ">= 1")
+        rows = self.rows_h_mm
+        require(not rows or min(rows) > 0, f"{s}.rows_h_mm", rows, "lengths > 0 mm")
+        require(self.retry_rounds >= 0, f"{s}.retry_rounds", self.retry_rounds, ">= 0")
+
+
+@dataclass(frozen=True)
 class StudyOptions:
     """The formation study (lengths mm).
 
@@ -76,6 +112,7 @@ class StudyOptions:
     certify_retry_rounds : int
         Leak refinements of a second pass over the verdicts left undecided by the certifier's
         default budget (0, or not above the default: no second pass).
+    certified_design : DesignCertifyOptions
     sweep : SweepOptions
     """
 
@@ -89,6 +126,7 @@ class StudyOptions:
     certify_seed: int = 0
     certify_per_chunk: int = 50
     certify_retry_rounds: int = 0
+    certified_design: DesignCertifyOptions = field(default_factory=DesignCertifyOptions)
     sweep: SweepOptions = field(default_factory=SweepOptions)
 
     def __post_init__(self) -> None:

@@ -53,6 +53,7 @@ wildcard_constraints:
     shape_set="random_[abc]|mpeg7",
     shard=r"\d+",
     chunk=r"\d+",
+    design=r"basic|h\d+(\.\d+)?",
     capture=r"[A-Za-z0-9_.\-]+",
     item=r"(demo-|random_[abc]-|mpeg7_)[A-Za-z0-9_]+",
 
@@ -171,23 +172,60 @@ def certified_chunks():
     return [f"results/study/certified/{s}/{k}.parquet" for s in SHAPE_SETS for k in chunks]
 
 
+def certified_designs():
+    """Designs of target certified_design: the basic design and the rows
+    study.certified_design.rows_h_mm ('h30')."""
+    rows = config["study"]["certified_design"]["rows_h_mm"]
+    return ["basic"] + [f"h{h:g}" for h in rows]
+
+
+def certified_design_chunks():
+    """Chunk files of the design-level certification: every set x design x chunk of
+    study.certified_design.shapes_per_chunk of its shapes_per_set sampled shapes."""
+    cd = config["study"]["certified_design"]
+    return [
+        f"results/study/certified_design/{s}/{d}/{k}.parquet"
+        for s in SHAPE_SETS
+        for d in certified_designs()
+        for k in _shards(min(cd["shapes_per_set"], shape_set_size(s)), cd["shapes_per_chunk"])
+    ]
+
+
+def certified_design_input(wildcards):
+    """Shards and formations a design chunk reads: the study's for the basic design, the full
+    sweep's for a one-actuator row (every width at its h)."""
+    if wildcards.design == "basic":
+        return {"shards": study_shards(wildcards.shape_set),
+                "formations": "results/study/formations.json"}
+    per = config["study"]["sweep"]["full_shapes_per_shard"]
+    shards = [f"results/study/sweep_full/{wildcards.shape_set}/{k}.parquet"
+              for k in _shards(shape_set_size(wildcards.shape_set), per)]
+    return {"shards": shards, "formations": "results/study/sweep_full/formations.json"}
+
+
 def claims_inputs(design):
-    """Input function of the extra inputs of a claims file: the certified sample's tables for
-    the full sweep's claims (the claims at full strength); none for the default run's."""
+    """Input function of the extra inputs of a claims file: the certified sample's tables and
+    the design-level rates for the full sweep's claims (the claims at full strength); none for
+    the default run's."""
     extra = {}
     if design == "sweep_full":
         extra["certified"] = [
             f"results/study/certified/tables/{t}.parquet"
             for t in ("certified_shares", "certified_basic_rate")
         ]
+        extra["certified_design"] = "results/study/certified_design/tables/certified_design_rate.parquet"
     return lambda wildcards: extra
 
 
 def certified_tables_arg(wildcards, input):
-    """`--certified-tables` with the certified sample's table folder, when a claims input."""
+    """`--certified-tables` (and `--certified-design-tables`) with the certified sample's (and
+    the design-level) table folder, when a claims input."""
+    args = []
     if "certified" in input.keys():
-        return f"--certified-tables {os.path.dirname(input.certified[0])}"
-    return ""
+        args.append(f"--certified-tables {os.path.dirname(input.certified[0])}")
+    if "certified_design" in input.keys():
+        args.append(f"--certified-design-tables {os.path.dirname(input.certified_design)}")
+    return " ".join(args)
 
 
 def shapes_targets():
@@ -230,6 +268,12 @@ def certified_targets():
     files = ["results/study/certified/verdicts.parquet"]
     files += [f"results/study/certified/tables/{t}.csv" for t in CERTIFIED_TABLES]
     return files + [f"results/study/certified/figures/{f}.png" for f in CERTIFIED_FIGURES]
+
+
+def certified_design_targets():
+    """Outputs of target `certified_design`: the joined design proofs and their rate table."""
+    folder = "results/study/certified_design"
+    return [f"{folder}/shapes.parquet", f"{folder}/tables/certified_design_rate.csv"]
 
 
 def sweep_full_targets():

@@ -268,6 +268,48 @@ rule study_certified_figures:
         "--formations {input.formations} --out-dir {params.folder} > {log} 2>&1"
 
 
+# Not in rule all: design-level certification, a job per set, design (the basic design or a
+# one-actuator row h) and chunk of study.certified_design.shapes_per_chunk sampled shapes.
+rule study_certified_design_chunk:
+    input:
+        unpack(certified_design_input),
+        shapes="results/shapes/{shape_set}.parquet",
+    output:
+        "results/study/certified_design/{shape_set}/{design}/{chunk}.parquet",
+    log:
+        "logs/study_certified_design_chunk/{shape_set}/{design}/{chunk}.log",
+    benchmark:
+        "results/benchmarks/study_certified_design_chunk/{shape_set}/{design}/{chunk}.tsv"
+    params:
+        options=shlex.quote(stage_options("study", "grid")),
+    conda:
+        "../envs/cagepipe.yaml"
+    shell:
+        "python -m cagepipe study certify-design --shards {input.shards} "
+        "--shapes {input.shapes} --formations {input.formations} --design {wildcards.design} "
+        "--options {params.options} --chunk {wildcards.chunk} --out {output} > {log} 2>&1"
+
+
+rule study_certified_design_tables:
+    input:
+        chunks=certified_design_chunks(),
+    output:
+        shapes="results/study/certified_design/shapes.parquet",
+        csv="results/study/certified_design/tables/certified_design_rate.csv",
+        parquet="results/study/certified_design/tables/certified_design_rate.parquet",
+    log:
+        "logs/study_certified_design_tables/study.log",
+    benchmark:
+        "results/benchmarks/study_certified_design_tables/study.tsv"
+    params:
+        folder=lambda wildcards, output: os.path.dirname(output.csv),
+    conda:
+        "../envs/cagepipe.yaml"
+    shell:
+        "python -m cagepipe study certified-design-tables --proofs {input.chunks} "
+        "--out {output.shapes} --tables-dir {params.folder} > {log} 2>&1"
+
+
 rule study_rerun:
     input:
         shards=study_set_shards,
@@ -310,6 +352,11 @@ rule claims:
 rule certified:
     input:
         certified_targets(),
+
+
+rule certified_design:
+    input:
+        certified_design_targets(),
 
 
 # Not in rule all: 922,500 tests (225 formations x 4100 shapes).

@@ -152,6 +152,38 @@ properties:
         type: integer
         minimum: 0
         default: 0
+      certified_design:
+        description: >
+          design-level certification (target certified_design): per sampled shape, whether the
+          basic design and each one-actuator row cage it with a proven cage
+        type: object
+        default: {}
+        properties:
+          shapes_per_set:
+            description: seeded sample of shapes per set (caged or not) whose designs are certified
+            type: integer
+            minimum: 1
+            default: 100
+          seed: {type: integer, default: 0, description: seed of the shape sample}
+          shapes_per_chunk:
+            description: shapes of a set's sample per job (a job per set, design and chunk)
+            type: integer
+            minimum: 1
+            default: 25
+          rows_h_mm:
+            description: >
+              one-actuator rows (h fixed, every width of the full sweep) certified beside the
+              basic design; they read the full sweep's shards (empty: the basic design only)
+            type: array
+            items: {type: number, exclusiveMinimum: 0}
+            default: [10, 20, 30, 40]
+          retry_rounds:
+            description: >
+              leak refinements of a second pass over a shape's undecided formations when none
+              is a proven cage (0, or not above the certifier's default of 16: none)
+            type: integer
+            minimum: 0
+            default: 64
       sweep:
         description: the fine sweep of w and h (target sweep)
         type: object

@@ -33,6 +33,9 @@ set-resources:
   study_certified_chunk: # 50 verdicts: about a second each, the worst tens of seconds (shared box)
     runtime: 30
     mem_mb: 2000
+  study_certified_design_chunk: # 25 shapes x their caged formations until a proven cage (shared box)
+    runtime: 60
+    mem_mb: 2000
   study_rerun: # not measured (the small config runs without Rerun); generous
     runtime: 30
     mem_mb: 4000
