@@ -7,11 +7,13 @@ seconds inside the job) and Snakemake's benchmark TSVs in results/benchmarks/{de
 of shards and tests, the summed job wall and CPU time, tests per second per job, and the jobs'
 mean CPU share (below 100 % when other work shared the cores). For `certified` it reads the
 joined verdicts (results/study/certified/verdicts.parquet: each verdict's wall time) and the
-chunk jobs' TSVs (results/benchmarks/study_certified_chunk/). The wall time of a target is the
-`time` of the Snakemake run itself (README).
+chunk jobs' TSVs (results/benchmarks/study_certified_chunk/); for `certified_design` the joined
+design proofs (results/study/certified_design/shapes.parquet: each shape's CPU time per design)
+and the TSVs of results/benchmarks/study_certified_design_chunk/. The wall time of a target is
+the `time` of the Snakemake run itself (README).
 
     .venv/bin/python benchmarks/study_jobs.py [DESIGN ...]
-    # default: study sweep sweep_full certified
+    # default: study sweep sweep_full certified certified_design
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ import pandas as pd
 
 
 def _benchmarks(rule: str) -> pd.DataFrame:
-    tsvs = sorted(Path("results", "benchmarks", rule).glob("*/*.tsv"))
+    tsvs = sorted(Path("results", "benchmarks", rule).rglob("*.tsv"))
     return pd.concat([pd.read_csv(t, sep="\t") for t in tsvs]) if tsvs else pd.DataFrame()
 
 
@@ -57,9 +59,34 @@ def certified_line() -> str:
     return line + _snakemake_line(_benchmarks("study_certified_chunk"))
 
 
-for design in sys.argv[1:] or ["study", "sweep", "sweep_full", "certified"]:
+def certified_design_lines() -> list[str]:
+    path = Path("results", "study", "certified_design", "shapes.parquet")
+    if not path.exists():
+        return [f"certified_design: no {path}"]
+    d = pd.read_parquet(path)
+    lines = []
+    for design, own in d.groupby("design", sort=False):
+        ms = own["cpu_ms"]
+        proofs = own["proof"].value_counts().reindex(["cage", "escape", "undecided"], fill_value=0)
+        slowest = own.loc[ms.idxmax()]
+        lines.append(
+            f"certified_design {design}: {len(own)} shapes "
+            f"({', '.join(f'{p} {n}' for p, n in proofs.items())}); {own['tried'].sum()} "
+            f"formations certified ({own['retried'].sum()} in a second pass); CPU per shape "
+            f"median {ms.median() / 1000:.2f} s, p90 {ms.quantile(0.9) / 1000:.2f} s, max "
+            f"{ms.max() / 1000:.1f} s ({slowest['set']} {slowest['shape_id']}), sum "
+            f"{ms.sum() / 60000:.1f} CPU-minutes"
+        )
+    jobs = _snakemake_line(_benchmarks("study_certified_design_chunk"))
+    return [*lines, f"certified_design jobs{jobs}"]
+
+
+for design in sys.argv[1:] or ["study", "sweep", "sweep_full", "certified", "certified_design"]:
     if design == "certified":
         print(certified_line())
+        continue
+    if design == "certified_design":
+        print("\n".join(certified_design_lines()))
         continue
     logs = sorted(Path("logs", f"{design}_shard").glob("*/*.log"))
     summaries = []
