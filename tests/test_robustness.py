@@ -13,14 +13,16 @@ import pytest
 from rerun.chunk import RrdReader
 
 from cagepipe import robustness, viz
+from cagepipe.caging.certify import Refinement, exact_clearance
 from cagepipe.caging.clearance import optimal_configuration
 from cagepipe.caging.cspace import Grid
 from cagepipe.cli import main
 from cagepipe.geometry.formation import Hand
 from cagepipe.geometry.polygon import distance
-from cagepipe.grasp.maps import map_hand
-from cagepipe.grasp.squeeze import HELD, squeeze
+from cagepipe.grasp.plan import PLANNED, plan_grasp
+from cagepipe.grasp.squeeze import HELD
 from cagepipe.robustness.conditions import ExecutionDraw
+from cagepipe.robustness.wide import sweep_clearance
 from cagepipe.study import wilson
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -33,49 +35,92 @@ POSE = (300.0, 10.0, 0.7)
 
 @pytest.fixture(scope="module")
 def triangle():
-    """The demo triangle at POSE on the table, its true maps, and the width k and deepest box q
-    (table frame) of its largest caging region."""
+    """The demo triangle at POSE on the table, its certified plan (maps, width k, pre-grasp q
+    in the table frame), and the deepest box q_coarse of the coarse maps' largest region."""
     obj = {o.id: o for o in robustness.object_set(n_mpeg7=0, random_per_group=0)}
     truth = obj["demo-triangle"].polygon.transformed(*POSE)
-    maps = map_hand(truth, HAND, grid=GRID, width_step_mm=STEP_MM)
-    k = int(np.argmax(maps.largest()))
-    assert maps.largest()[k] > maps.n_b
+    plan = plan_grasp(truth, HAND, grid=GRID, width_step_mm=STEP_MM, certify=Refinement())
+    assert plan.verdict == PLANNED, plan.reason
+    maps = plan.maps
+    widest = int(np.argmax(maps.largest()))
     deepest = optimal_configuration(
-        maps.width_map(k).component(1), GRID, maps.formation(k), maps.local_polygon
+        maps.width_map(widest).component(1), GRID, maps.formation(widest), maps.local_polygon
     )
     cx, cy = maps.centre_mm
-    q = np.array([deepest.x_mm + cx, deepest.y_mm + cy, deepest.theta_rad])
-    return truth, maps, k, q
+    coarse = (widest, np.array([deepest.x_mm + cx, deepest.y_mm + cy, deepest.theta_rad]))
+    return truth, maps, int(plan.chosen), np.array(plan.pregrasp_mm_rad()), coarse
 
 
-def test_deepest_box_of_the_largest_region_cages_and_holds(triangle):
-    _, maps, k, q = triangle
+def test_certified_pregrasp_is_proven_caged_and_held_on_the_true_object(triangle):
+    _, maps, k, q, _ = triangle
     score = robustness.score_caging(maps, k, q)
     assert score.collision_free and score.caged and score.squeeze_held, score.reason
-    assert score.region_boxes == maps.largest()[k]
-    # the squeeze criterion is the squeeze of that region
-    assert squeeze(maps, k, maps.width_map(k).component(1)).outcome == HELD
+    assert score.proof == "cage" and score.squeeze == HELD and score.region_boxes > 0
+    assert score.clearance_mm > 0
+    # the same score from the true maps without coarse tests (what the trials use)
+    bare = robustness.true_maps(maps.polygon, HAND, grid=GRID, width_step_mm=STEP_MM, n_b=maps.n_b)
+    again = robustness.TrueCages(bare).score(k, q)
+    assert (again.caged, again.squeeze_held, again.proof) == (True, True, "cage")
+
+
+def test_a_false_cage_of_the_coarse_maps_is_not_caged(triangle):
+    """The deepest box of the coarse maps' largest region (more than n_b boxes: the old
+    box-centre score called it caged) is a proven escape on the true polygon."""
+    _, maps, _, _, (k, q) = triangle
+    assert maps.largest()[k] > maps.n_b
+    score = robustness.score_caging(maps, k, q)
+    assert score.collision_free and not score.caged and not score.squeeze_held
+    assert score.proof == "escape" and "escapes" in score.reason
+
+
+def test_free_configuration_on_a_coarse_obstacle_box_is_scored_by_the_certifier(triangle):
+    """A configuration exactly clear of the object whose coarse box counts as C-obstacle (the
+    old box-centre score failed it) is caged and held: the certifier decides, not the box."""
+    _, maps, k, q, _ = triangle
+    formation = maps.formation(k)
+    local = q - [*maps.centre_mm, 0.0]
+    # slide the hand towards the object until a finger is 0.05 mm from it
+    centroid = np.array(maps.local_polygon.geometry.centroid.coords[0])
+    finger = formation.fingers_at(local)
+    nearest = finger[np.argmin(distance(maps.local_polygon, finger))]
+    step = np.append((centroid - nearest) / np.linalg.norm(centroid - nearest), 0.0)
+
+    def gap(t):
+        return float(exact_clearance(maps.local_polygon, formation, local + t * step))
+
+    lo, hi = 0.0, 20.0
+    assert gap(lo) > 0.05 and gap(hi) < 0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if gap(mid) > 0.05 else (lo, mid)
+    near = local + lo * step
+    t, i, j = GRID.box_of(*near)
+    label = maps.width_map(k).labels_at(np.array([np.ravel_multi_index((t, i, j), GRID.shape)]))
+    assert label[0] <= 0  # the coarse map has no caging region there
+    score = robustness.score_caging(maps, k, near + np.array([*maps.centre_mm, 0.0]))
+    assert 0 < score.clearance_mm < 0.06
+    assert score.collision_free and score.caged and score.squeeze_held, score.reason
 
 
 def test_configuration_with_a_finger_in_the_object_collides(triangle):
-    truth, maps, k, _ = triangle
+    truth, maps, k, _, _ = triangle
     f0 = maps.formation(k).offsets_mm[0]
     centre = np.array(truth.geometry.centroid.coords[0])
     q = np.array([*(centre - f0), 0.0])  # finger 0 on the centroid
     assert float(distance(truth, maps.formation(k).fingers_at(q)[0])) == 0.0
     score = robustness.score_caging(maps, k, q)
     assert not score.collision_free and not score.caged and not score.squeeze_held
-    assert "collide" in score.reason
+    assert "collide" in score.reason and score.proof is None and score.clearance_mm < 0
 
 
-def test_configuration_beside_the_object_does_not_cage(triangle):
-    truth, maps, k, _ = triangle
+def test_configuration_beside_the_object_is_a_proven_escape(triangle):
+    truth, maps, k, _, _ = triangle
     q = np.array([maps.centre_mm[0] + 70.0, maps.centre_mm[1], 0.0])
     fingers = maps.formation(k).fingers_at(q)
     assert np.all(distance(truth, fingers) > HAND.finger_radius_mm)
     score = robustness.score_caging(maps, k, q)
     assert score.collision_free and not score.caged and not score.squeeze_held
-    assert "escape" in score.reason
+    assert score.proof == "escape" and "escape" in score.reason
 
 
 def test_object_set_ids_follow_the_counts_and_are_seeded():
@@ -111,13 +156,20 @@ def _options(**kw):
     )
 
 
+POLYGONS = {
+    o.id: o.polygon
+    for o in robustness.object_set(demo=(), random_per_group=1, n_mpeg7=0)
+    if o.id in ("random_a-0000", "random_b-0000", "random_c-0000")
+}
+
+
 @pytest.fixture(scope="module")
 def oracle_trials():
     """Oracle and pose 7 mm trials (no perception noise) of three objects plans accept."""
     options = _options(noise_levels=(0.0,), pose_errors_mm=(7.0,), n_frames=2, physics=False,
                        combined_level=0.0)  # fmt: skip
     objects = robustness.object_set(demo=(), random_per_group=1, n_mpeg7=0)
-    keep = [o for o in objects if o.id in ("random_a-0000", "random_b-0000", "random_c-0000")]
+    keep = [o for o in objects if o.id in POLYGONS]
     return pd.concat([robustness.run_object(o, options, ORACLE_GRID)[0] for o in keep])
 
 
@@ -140,6 +192,23 @@ def test_oracle_succeeds_whenever_it_accepts_under_geometric_scoring(oracle_tria
                 optimal["plan_x_mm"],
                 optimal["plan_y_mm"],
             )
+    # ... and the certifier proves each executed configuration's cage on the true polygon
+    certified = [m for m in robustness.GEOMETRIC_METHODS if m != "antipodal"]
+    geometric = oracle[oracle["method"].isin(certified) & oracle["accepted"].astype(bool)]
+    assert (geometric["true_proof"] == "cage").all() and (geometric["true_squeeze"] == HELD).all()
+    # caging_wide descends at the optimal configuration, no narrower than its pre-grasp and
+    # with every finger's sweep down to it clear of the (true = perceived) polygon
+    wide = oracle[(oracle["method"] == "caging_wide") & oracle["accepted"].astype(bool)]
+    assert len(wide) >= 1
+    for _, row in wide.iterrows():
+        optimal = plans.loc[(row["object"], "caging_optimal")]
+        assert row["width_mm"] >= optimal["width_mm"]
+        assert row["opening_limit"] in ("hand maximum", "perceived polygon")
+        truth = POLYGONS[row["object"]].transformed(
+            row["pose_x_mm"], row["pose_y_mm"], row["pose_theta_rad"]
+        )
+        q = row[["plan_x_mm", "plan_y_mm", "plan_theta_rad"]].to_numpy(float)
+        assert sweep_clearance(truth, HAND, q, optimal["width_mm"], row["width_mm"]) > 0
     # refusals are not successes, and caging_wide has no geometric score
     refused = oracle[~oracle["accepted"].astype(bool)]
     assert not refused["geometric_success"].fillna(False).astype(bool).any()

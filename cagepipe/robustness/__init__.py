@@ -28,9 +28,11 @@ from cagepipe.robustness.scoring import (
     METHODS,
     SCORINGS,
     CagingScore,
+    TrueCages,
     criteria_of,
     score_caging,
     score_physics,
+    true_maps,
 )
 from cagepipe.robustness.summary import (
     claims,
@@ -69,6 +71,7 @@ __all__ = [
     "RobustnessOptions",
     "TargetObject",
     "TrialRecord",
+    "TrueCages",
     "claims",
     "conditions",
     "coverage",
@@ -87,6 +90,7 @@ __all__ = [
     "scored",
     "success_by_level",
     "summarise",
+    "true_maps",
     "write_csv",
     "write_objects",
     "write_trials",

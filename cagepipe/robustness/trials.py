@@ -16,20 +16,24 @@ The experiment, end to end for one object (`run_object`):
    antipodal grasp with the same pole fingers (`antipodal`); ``caging_robust`` the plan whose
    cage of the perceived polygon eroded by the error bound is proven by the certifier and
    whose pre-grasp clears the polygon dilated by it (`grasp.robust`; bound 0 on the true
-   polygon); ``caging_wide`` the one-actuator hand descending at its widest opening over the
-   optimal plan's configuration, relying on the squeeze to pull the object in.
+   polygon); ``caging_wide`` the one-actuator hand descending over the optimal plan's
+   configuration at the widest opening from which closing to the pre-grasp sweeps no finger
+   across the perceived polygon (`wide.widest_opening`), relying on the squeeze to pull the
+   object in.
 4. The condition's error is added to the planned configuration and the executed grasp is
-   scored on the TRUE object twice: geometric (`scoring.score_caging`, `antipodal.close_jaws`;
-   not for caging_wide) and physics (`scoring.score_physics`). A refusal (no plan) is neither
-   success nor unsafe failure; the summary reports acceptance separately.
+   scored on the TRUE object twice: geometric (`scoring.TrueCages.score`: the certifier on the
+   true polygon; `antipodal.close_jaws`; not for caging_wide) and physics
+   (`scoring.score_physics`). A refusal (no plan) is neither success nor unsafe failure; the
+   summary reports acceptance separately.
 
 Plans of one capture are shared by the conditions that plan on the same polygon (pose levels
 reuse the oracle's plans, combined reuses the shape plans of its noise scale); the true
-polygon's caging maps are made once per capture and hand.
+polygon's scorer (and the held cages it proved) is made once per capture and hand.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import zlib
 from collections.abc import Sequence
@@ -41,13 +45,12 @@ import pandas as pd
 
 from cagepipe.caging.certify import Refinement, exact_clearance, margins
 from cagepipe.caging.cspace import Grid
-from cagepipe.errors import CagepipeError, CaptureError, InputFileError
+from cagepipe.errors import CagepipeError, CaptureError, InputFileError, PlanError
 from cagepipe.files import atomic_path
 from cagepipe.geometry.formation import Hand
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.grasp import certified as certified_selection
 from cagepipe.grasp.antipodal import close_jaws, plan_antipodal
-from cagepipe.grasp.maps import map_hand
 from cagepipe.grasp.plan import PLANNED, Plan, plan_grasp
 from cagepipe.grasp.robust import RobustPlan, plan_robust
 from cagepipe.physics.pick import PhysicsSettings
@@ -59,9 +62,11 @@ from cagepipe.robustness.scoring import (
     CAGING_CRITERIA,
     CRITERIA,
     METHODS,
-    score_caging,
+    TrueCages,
     score_physics,
+    true_maps,
 )
+from cagepipe.robustness.wide import widest_opening
 from cagepipe.sensing.error_bound import boundary_error_mm
 from cagepipe.sensing.perception import PerceivedPolygon, PerceptionOptions, perceive, polygon_error
 from cagepipe.sensing.sr4000 import NoiseModel, simulate_capture
@@ -107,6 +112,7 @@ class _Grasp:
     plan_ms: float = 0.0
     jaw: object = None  # the antipodal JawGrasp
     proof: str | None = None  # the certifier's answer (caging plans)
+    opening_limit: str | None = None  # caging_wide: what limits its opening (`wide.Opening`)
 
 
 def _proof(plan: Plan) -> str | None:
@@ -129,7 +135,7 @@ def _random_certified(plan: Plan, rng: np.random.Generator) -> tuple[np.ndarray,
     return q + np.array([*plan.maps.centre_mm, 0.0]), margin
 
 
-def _caging_grasp(plan: Plan | str, hand: Hand, q: np.ndarray | None = None, wide=False):
+def _caging_grasp(plan: Plan | str, hand: Hand, q: np.ndarray | None = None):
     if isinstance(plan, str):
         return _Grasp(False, plan)
     ms = plan.elapsed_ms["total"]
@@ -137,11 +143,26 @@ def _caging_grasp(plan: Plan | str, hand: Hand, q: np.ndarray | None = None, wid
         return _Grasp(False, f"plan rejected: {plan.reason}", plan_ms=ms, proof=_proof(plan))
     k = int(plan.chosen)
     q = np.array(plan.pregrasp_mm_rad()) if q is None else q
-    width = hand.width_max_mm if wide else float(plan.maps.widths_mm[k])
+    width = float(plan.maps.widths_mm[k])
     return _Grasp(
         True, "", q, k, width, plan.squeeze.end_width_mm, plan.configuration.clearance_mm, ms,
         proof=_proof(plan),
     )  # fmt: skip
+
+
+def _wide_grasp(optimal: _Grasp, polygon: Polygon, hand: Hand) -> _Grasp:
+    """The optimal plan descending at the widest clear opening (`wide.widest_opening`)."""
+    if not optimal.accepted:
+        return optimal
+    t0 = time.perf_counter()
+    try:
+        opening = widest_opening(polygon, hand, optimal.q_mm_rad, optimal.pregrasp_width_mm)
+    except PlanError as exc:
+        return _Grasp(False, f"caging_wide: {exc}", plan_ms=optimal.plan_ms, proof=optimal.proof)
+    ms = optimal.plan_ms + (time.perf_counter() - t0) * 1e3
+    return dataclasses.replace(
+        optimal, pregrasp_width_mm=opening.width_mm, plan_ms=ms, opening_limit=opening.limited_by
+    )
 
 
 def _robust_grasp(plan: RobustPlan | str) -> _Grasp:
@@ -181,8 +202,8 @@ def _plans(seen: _Seen, options: RobustnessOptions, grid: Grid, rng) -> dict[str
         "caging_optimal": _caging_grasp(made["optimal"], hand),
         "caging_square": _caging_grasp(made["square"], square),
         "caging_robust": _robust_grasp(made["robust"]),
-        "caging_wide": _caging_grasp(made["optimal"], hand, wide=True),
     }
+    out["caging_wide"] = _wide_grasp(out["caging_optimal"], seen.polygon, hand)
     opt = made["optimal"]
     if isinstance(opt, Plan) and opt.verdict == PLANNED:
         q, margin = _random_certified(opt, rng)
@@ -270,21 +291,21 @@ def run_object(
         truth = obj.polygon.transformed(*pose)
         settings_c = PhysicsSettings(object_height_mm=obj.height_mm)
         cache: dict[float | None, tuple[_Seen, dict[str, _Grasp]]] = {}
-        true_maps = {}
+        true_cages = {}
         for condition in conditions(options):
             if condition.noise not in cache:
                 seen = _see(obj, pose, truth, condition, capture_seed, options)
                 rng = np.random.default_rng([options.seed, base, c, 1])
                 cache[condition.noise] = (seen, _plans(seen, options, grid, rng))
                 if condition.noise is None:
-                    true_maps = _true_maps(truth, options, grid)
+                    true_cages = _true_cages(truth, options, grid)
             seen, grasps = cache[condition.noise]
             error = condition.error(unit, options)
             for method in METHODS:
                 grasp = grasps[method]
                 h = square if method == "caging_square" else hand
                 row, record = _trial(
-                    method, grasp, truth, error, h, true_maps, options,
+                    method, grasp, truth, error, h, true_cages, options,
                     models.get(method, settings.hand_model(hand)), settings_c,
                 )  # fmt: skip
                 row.update(
@@ -322,17 +343,16 @@ def run_object(
     return _table(rows), failures
 
 
-def _true_maps(truth: Polygon, options, grid) -> dict:
-    """The true polygon's caging maps per hand."""
-    out = {}
-    for hand in (options.hand, options.square_hand):
-        out[hand] = map_hand(
-            truth, hand, grid=grid, width_step_mm=options.width_step_mm, n_b=options.n_b
-        )
-    return out
+def _true_cages(truth: Polygon, options, grid) -> dict:
+    """The geometric scorer of the true polygon per caging hand."""
+    kw = {"grid": grid, "width_step_mm": options.width_step_mm, "n_b": options.n_b}
+    return {
+        hand: TrueCages(true_maps(truth, hand, **kw), Refinement())
+        for hand in (options.hand, options.square_hand)
+    }
 
 
-def _trial(method, grasp: _Grasp, truth, error, hand, true_maps, options, model, settings):
+def _trial(method, grasp: _Grasp, truth, error, hand, true_cages, options, model, settings):
     """(row, failure record or None) of one method's grasp executed with `error`."""
     row = dict.fromkeys(CRITERIA, None)
     row |= {
@@ -344,6 +364,7 @@ def _trial(method, grasp: _Grasp, truth, error, hand, true_maps, options, model,
         "reason": "" if grasp.accepted else grasp.reason,
         "margin_mm": grasp.margin_mm,
         "proof": grasp.proof,
+        "opening_limit": grasp.opening_limit,
     }
     if not grasp.accepted:
         return row, None
@@ -378,12 +399,16 @@ def _trial(method, grasp: _Grasp, truth, error, hand, true_maps, options, model,
         formation = hand.formation(grasp.pregrasp_width_mm)
         fingers = (formation.fingers_at(grasp.q_mm_rad), formation.fingers_at(q_exec))
         if method != "caging_wide":
-            score = score_caging(true_maps[hand], grasp.width_index, q_exec)
+            score = true_cages[hand].score(grasp.width_index, q_exec)
             row |= {
                 "collision_free": score.collision_free,
                 "caged": score.caged,
                 "squeeze_held": score.squeeze_held,
                 "true_region_boxes": score.region_boxes,
+                "true_clearance_mm": score.clearance_mm,
+                "true_proof": score.proof,
+                "true_squeeze": score.squeeze,
+                "score_ms": score.score_ms,
                 "geometric_success": score.collision_free and score.caged and score.squeeze_held,
                 "reason": score.reason,
             }
@@ -428,10 +453,14 @@ _COLUMNS = (
     "hausdorff_mm",
     "centroid_error_mm",
     "width_mm",
+    "opening_limit",
     "plan_x_mm",
     "plan_y_mm",
     "plan_theta_rad",
     "true_region_boxes",
+    "true_clearance_mm",
+    "true_proof",
+    "true_squeeze",
     "pose_x_mm",
     "pose_y_mm",
     "pose_theta_rad",
@@ -442,6 +471,7 @@ _COLUMNS = (
     "simulate_ms",
     "perceive_ms",
     "plan_ms",
+    "score_ms",
 )
 
 
