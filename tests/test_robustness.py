@@ -289,6 +289,22 @@ def test_rates_refusals_and_clustered_intervals_from_a_trial_table():
     assert not np.isclose(row["ci_low"], float(low))
 
 
+@pytest.mark.parametrize("accepted", [(False, False, False), (False, True, False)])
+def test_claims_state_caging_robusts_refusals_with_the_error_bounds(accepted):
+    trials = _table([(o, "caging_robust", a, a, a) for o, a in zip("ABC", accepted, strict=True)])
+    trials["condition"] = "shape"
+    trials["perceived"] = pd.array([True, True, True], dtype="boolean")
+    trials["error_bound_mm"] = [3.5, 3.7, 3.6]
+    trials["boundary_error_mm"] = [2.0, 2.4, 2.2]
+    table = robustness.rates(trials, n_boot=200)
+    row = robustness.summary.robust_finding(trials, table)
+    n = sum(accepted)
+    assert f"accepts {n} of 3 captures" in row["measured"]
+    assert "median 3.60 mm (range 3.50–3.70 mm over 3 captures" in row["measured"]
+    assert "boundary error median 2.20 mm" in row["measured"]
+    assert row["verdict"] == ("finding: refuses every capture" if n == 0 else "finding")
+
+
 def test_paired_tests_and_coverage_from_a_trial_table():
     outcomes = []
     for k in range(8):  # 8 pairs: optimal holds in all, antipodal in 1

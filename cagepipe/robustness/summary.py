@@ -199,6 +199,42 @@ def claims(table: pd.DataFrame, tests: pd.DataFrame, *, level: float = 1.0) -> p
     return pd.DataFrame(out, columns=["claim", "paper", "measured", "verdict"])
 
 
+ROBUST = "caging_robust"
+
+
+def robust_finding(trials: pd.DataFrame, table: pd.DataFrame, *, level: float = 1.0) -> dict | None:
+    """The claims row of `caging_robust` under shape noise at `level` (a finding, not a claim
+    of the paper): how often it plans, and perception's error bound it must cage against
+    (median and range over the perceived captures, mm), next to the true 95th-percentile
+    boundary error. None without such trials."""
+    row = _at(table, ROBUST, "shape", level, "physics")
+    if row is None:
+        row = _at(table, ROBUST, "shape", level, "geometric")
+    t = trials[(trials["method"] == ROBUST) & (trials["condition"] == "shape")
+               & np.isclose(trials["level"], level)]  # fmt: skip
+    if row is None or t.empty:
+        return None
+    seen = t[t["perceived"].fillna(False).astype(bool)]
+    bound, error = seen["error_bound_mm"].dropna(), seen["boundary_error_mm"].dropna()
+    figures = (
+        "no capture perceived"
+        if bound.empty
+        else f"perception's error bound median {bound.median():.2f} mm (range "
+        f"{bound.min():.2f}–{bound.max():.2f} mm over {len(bound)} captures; true 95th-"
+        f"percentile boundary error median {error.median():.2f} mm)"
+    )
+    accepted = int(t["accepted"].astype(bool).sum())
+    return {
+        "claim": "robust_caging_plans_at_sr4000_noise",
+        "paper": "(no claim: a finding) a cage certified for every outline within perception's "
+        "error bound",
+        "measured": f"shape {level:g}×: {ROBUST} accepts {accepted} of {len(t)} captures "
+        f"({100 * row['accepted_rate']:.1f} % [{100 * row['accepted_rate_low']:.1f}, "
+        f"{100 * row['accepted_rate_high']:.1f}]); {figures}",
+        "verdict": "finding: refuses every capture" if accepted == 0 else "finding",
+    }
+
+
 def write_csv(path: str | Path, table: pd.DataFrame) -> None:
     """Write a table as CSV (atomically)."""
     with atomic_path(path) as tmp:
@@ -251,6 +287,9 @@ def summarise(
     write_csv(out_dir / "mcnemar.csv", tests)
     write_csv(out_dir / "coverage.csv", curve)
     rows = claims(table, tests)
+    finding = robust_finding(trials, table)
+    if finding is not None:
+        rows = pd.concat([rows, pd.DataFrame([finding])], ignore_index=True)
     write_csv(out_dir / "claims.csv", rows)
     write_claims(out_dir / "claims.md", rows)
     plot_rates(table, out_dir / "rates.png")
