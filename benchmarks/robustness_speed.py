@@ -2,11 +2,12 @@
 
 A capture is one object pose through every condition: the 20-frame simulations and their
 perception at each noise level, every method's (certified) plan on the true and the perceived
-polygons, the true maps, the geometric scores and the physics picks. Runs the experiment's
-settings (config defaults) on a spread of the default target's objects, one capture each,
-and prints this process's CPU time per capture (the figure that does not depend on what else
-runs on a shared machine), the slowest plan of each method, and the projected CPU time of
-the default target (objects × captures) and of `robustness_full` (155 objects × 1 capture).
+polygons, the geometric scores (the certifier on the true polygon) and the physics picks.
+Runs the experiment's settings (config defaults) on a spread of the default target's objects,
+one capture each, and prints this process's CPU time per capture (the figure that does not
+depend on what else runs on a shared machine), the slowest plan of each method, the geometric
+score's time per configuration, and the projected CPU time of the default target (objects ×
+captures) and of `robustness_full` (155 objects × 1 capture).
 For the measured time of a target itself, run it and read results/benchmarks/robustness_trials.
 
     .venv/bin/python benchmarks/robustness_speed.py [--objects 5] [--captures 1]
@@ -46,10 +47,12 @@ def main() -> None:
         cpu = (time.process_time() - t0) / options.captures
         per_capture.append(cpu)
         slowest = trials.groupby("method")["plan_ms"].max()
+        score = trials["score_ms"].dropna() / 1e3  # the certifier's geometric score
         print(
             f"{obj.id:16s} {cpu:6.1f} s CPU per capture; slowest plan: "
             + ", ".join(f"{m} {slowest[m] / 1e3:.1f}" for m in robustness.METHODS)
-            + " s"
+            + f" s; geometric score of {len(score)} configurations: {score.sum():.1f} s "
+            f"(median {score.median():.3f} s, max {score.max():.2f} s)"
         )
     cost = float(np.mean(per_capture))
     default = len(objects) * defaults.captures * cost
