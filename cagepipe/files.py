@@ -2,7 +2,7 @@
 
 Every writer goes through `atomic_path`. Outside an `output_set`, the temporary file is renamed
 onto its target when the block ends. Inside one (every CLI verb runs in one), the renames wait
-until the whole set is complete and then happen together with SIGINT/SIGTERM blocked, so a verb
+until the whole set is complete and then happen together with SIGINT/SIGTERM held, so a verb
 leaves either all of its old outputs or all of its new ones, never a mix and never a `.part`.
 """
 
@@ -14,6 +14,7 @@ import json
 import os
 import signal
 import tempfile
+import threading
 from collections.abc import Collection, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,12 +27,25 @@ _SIGNALS = {signal.SIGINT, signal.SIGTERM}
 @contextlib.contextmanager
 def signals_deferred() -> Iterator[None]:
     """Hold SIGINT and SIGTERM until the block ends, so a step that must not be cut in half
-    (renames that commit outputs, a library object's constructor) completes first."""
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
+    (renames that commit outputs, a library object's constructor) completes first.
+
+    Python runs signal handlers in the main thread whichever thread the kernel picked (Rerun
+    and numba start threads), so the handlers are swapped for one that notes the signal, and
+    a noted signal is raised again, to the restored handler, when the block ends. Outside the
+    main thread, where handlers cannot be set, the block runs as it is.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    noted: list[int] = []
+    previous = {s: signal.signal(s, lambda signum, _frame: noted.append(signum)) for s in _SIGNALS}
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        for s, handler in previous.items():
+            signal.signal(s, signal.SIG_DFL if handler is None else handler)
+        for s in dict.fromkeys(noted):
+            signal.raise_signal(s)
 
 
 @dataclass
