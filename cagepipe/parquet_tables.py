@@ -1,9 +1,10 @@
 """Parquet tables that carry a versioned JSON contract in their metadata (study shards,
-certified verdicts): written atomically, checked on write and on read."""
+certified verdicts, design proofs): written atomically, checked on write and on read."""
 
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
@@ -13,6 +14,35 @@ import pyarrow.parquet as pq
 from cagepipe import schemas
 from cagepipe.errors import InputFileError
 from cagepipe.files import atomic_path
+
+
+@dataclass(frozen=True)
+class TableFormat:
+    """One kind of versioned table: its metadata `key`, `version`, schema `contract`, the name
+    `what` errors give its content ("certified verdicts") and the `columns` a read requires."""
+
+    key: bytes
+    version: int
+    contract: str
+    what: str
+    columns: tuple[str, ...] = ()
+
+    def write(self, path: str | Path, table: pa.Table, **metadata) -> None:
+        """Write `table` (atomic) with `metadata`, the version added."""
+        metadata = {"version": self.version, **metadata}
+        write_table(path, table, key=self.key, metadata=metadata, contract=self.contract)
+
+    def read(self, paths: list[str | Path]) -> pd.DataFrame:
+        """One data frame of the files `paths`; a file not of this version, or without one of
+        the required columns, is an error naming it."""
+        tables = read_tables(
+            paths, key=self.key, version=self.version, contract=self.contract, what=self.what
+        )
+        for p, table in zip(paths, tables, strict=True):
+            missing = [c for c in self.columns if c not in table.column_names]
+            if missing:
+                raise InputFileError(f"{p}: {self.what} lack columns {missing}")
+        return concat(tables)
 
 
 def write_table(

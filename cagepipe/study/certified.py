@@ -45,8 +45,6 @@ PROOF_ONLY = Refinement(polish_levels=0)
 FORMAT_VERSION = 1
 """Version of a certified chunk file (metadata key ``cagepipe.certified``)."""
 
-_METADATA_KEY = b"cagepipe.certified"
-
 CERTIFIED_COLUMNS = (
     "stratum_caged",
     "chunk",
@@ -71,6 +69,11 @@ time, of the last pass), verdict_ms (wall time of the verdict: caging test rerun
 certification passes; the formation's off-line map, built once a chunk, aside) and passes (1,
 or 2 when an undecided verdict was certified again with a larger round budget). Further
 scalar figures the certifier reports (`Certificate.to_json`) are kept under their own names."""
+
+_FORMAT = parquet_tables.TableFormat(
+    b"cagepipe.certified", FORMAT_VERSION, "study_certified", "certified verdicts",
+    ("set", "h_mm", *CERTIFIED_COLUMNS),
+)  # fmt: skip
 
 _KNOWN = {
     "proof": "proof",
@@ -277,26 +280,12 @@ def certified_shares(certified: pd.DataFrame) -> pd.DataFrame:
 def write_certified(path: str | Path, certified: pd.DataFrame, **metadata) -> None:
     """Write certified verdicts (parquet, atomic) with `metadata` (version added) under key
     ``cagepipe.certified``."""
-    parquet_tables.write_table(
-        path,
-        pa.Table.from_pandas(certified, preserve_index=False),
-        key=_METADATA_KEY,
-        metadata={"version": FORMAT_VERSION, **metadata},
-        contract="study_certified",
-    )
+    _FORMAT.write(path, pa.Table.from_pandas(certified, preserve_index=False), **metadata)
 
 
 def read_certified(paths: list[str | Path]) -> pd.DataFrame:
     """Concatenate certified chunk files; a file that is not one of this version is an error."""
-    tables = parquet_tables.read_tables(
-        paths, key=_METADATA_KEY, version=FORMAT_VERSION, contract="study_certified",
-        what="certified verdicts",
-    )  # fmt: skip
-    for p, table in zip(paths, tables, strict=True):
-        missing = [c for c in ("set", "h_mm", *CERTIFIED_COLUMNS) if c not in table.column_names]
-        if missing:
-            raise InputFileError(f"{p}: certified verdicts lack columns {missing}")
-    return parquet_tables.concat(tables)
+    return _FORMAT.read(paths)
 
 
 def certify_file(

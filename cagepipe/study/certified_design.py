@@ -53,8 +53,6 @@ _ROW = re.compile(r"h(\d+(?:\.\d+)?)")
 FORMAT_VERSION = 1
 """Version of a design-certification file (metadata key ``cagepipe.certified_design``)."""
 
-_METADATA_KEY = b"cagepipe.certified_design"
-
 DESIGN_COLUMNS = (
     "set",
     "shape_id",
@@ -86,6 +84,11 @@ answers), proof (`design_proof`), proof_formation_id (the proven cage, else empt
 (0: nothing to certify, 1, or 2 when the undecided were certified again), retried
 (certifications of the second pass), error (messages of failed certifications, counted as
 undecided), cpu_ms (process CPU time of the shape's design, maps aside) and wall_ms."""
+
+_FORMAT = parquet_tables.TableFormat(
+    b"cagepipe.certified_design", FORMAT_VERSION, "study_certified_design", "design proofs",
+    DESIGN_COLUMNS,
+)  # fmt: skip
 
 
 def design_name(h_mm: float | None) -> str:
@@ -324,26 +327,12 @@ def sample_chunk(sample: pd.DataFrame, *, chunk: int, chunk_size: int) -> pd.Dat
 def write_design_proofs(path: str | Path, proofs: pd.DataFrame, **metadata) -> None:
     """Write design proofs (parquet, atomic) with `metadata` (version added) under key
     ``cagepipe.certified_design``."""
-    parquet_tables.write_table(
-        path,
-        pa.Table.from_pandas(proofs, preserve_index=False),
-        key=_METADATA_KEY,
-        metadata={"version": FORMAT_VERSION, **metadata},
-        contract="study_certified_design",
-    )
+    _FORMAT.write(path, pa.Table.from_pandas(proofs, preserve_index=False), **metadata)
 
 
 def read_design_proofs(paths: list[str | Path]) -> pd.DataFrame:
     """Concatenate design-certification files; one not of this version is an error."""
-    tables = parquet_tables.read_tables(
-        paths, key=_METADATA_KEY, version=FORMAT_VERSION, contract="study_certified_design",
-        what="design proofs",
-    )  # fmt: skip
-    for p, table in zip(paths, tables, strict=True):
-        missing = [c for c in DESIGN_COLUMNS if c not in table.column_names]
-        if missing:
-            raise InputFileError(f"{p}: design proofs lack columns {missing}")
-    return parquet_tables.concat(tables)
+    return _FORMAT.read(paths)
 
 
 RATE_COLUMNS = (

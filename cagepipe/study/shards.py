@@ -22,7 +22,9 @@ from cagepipe.options import N_B_BOXES
 from cagepipe.shapes.shape import Shape, ShapeSet
 from cagepipe.study.formations import FORMAT_VERSION, StudyFormation, read_formations
 
-_METADATA_KEY = b"cagepipe.study"
+_FORMAT = parquet_tables.TableFormat(
+    b"cagepipe.study", FORMAT_VERSION, "study_shard", "study results"
+)
 
 
 def shard_shapes(
@@ -111,26 +113,19 @@ def run_shard(
 
 def write_results(path: str | Path, results: pd.DataFrame, *, grid: Grid, n_b: int) -> None:
     """Write a shard's results (parquet, atomic), with the grid and n_b in its metadata."""
-    metadata = {"version": FORMAT_VERSION, "grid": grid.describe(), "n_b": n_b}
     table = pa.Table.from_pandas(results, schema=_RESULT_SCHEMA, preserve_index=False)
-    parquet_tables.write_table(
-        path, table, key=_METADATA_KEY, metadata=metadata, contract="study_shard"
-    )
+    _FORMAT.write(path, table, grid=grid.describe(), n_b=n_b)
 
 
 def read_results(paths: list[str | Path]) -> pd.DataFrame:
     """Concatenate shard results; a file that is not a shard of this version is an error."""
-    tables = parquet_tables.read_tables(
-        paths, key=_METADATA_KEY, version=FORMAT_VERSION, contract="study_shard",
-        what="study results",
-    )  # fmt: skip
-    return parquet_tables.concat(tables)
+    return _FORMAT.read(paths)
 
 
 def read_shard_metadata(path: str | Path) -> tuple[Grid, int]:
     """(grid, n_b) a shard was computed with, from its metadata (the ``study_shard`` contract)."""
     meta = parquet_tables.read_metadata(
-        path, key=_METADATA_KEY, contract="study_shard", what="study results"
+        path, key=_FORMAT.key, contract=_FORMAT.contract, what=_FORMAT.what
     )
     g = meta["grid"]
     return Grid(g["nx"], g["ny"], g["ntheta"], g["extent_mm"]), int(meta["n_b"])
