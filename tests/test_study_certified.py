@@ -9,11 +9,10 @@ import pytest
 
 from cagepipe import study
 from cagepipe.caging.certify import Refinement
-from cagepipe.caging.cspace import Grid
 from cagepipe.errors import InputFileError
 from cagepipe.study.certified import certified_shares, sample_caged, sample_chunk
+from tests.tiny_study import GRID, write_tiny_study
 
-GRID = Grid(80, 80, 48, 110.0)
 COARSE = Refinement(floor_cell_mm=1.0, floor_dtheta_deg=2.0, polish_levels=0)
 
 
@@ -181,26 +180,9 @@ def test_certified_claims_hold_fail_or_stay_undetermined_with_the_undecided_verd
 def tiny_study(tmp_path_factory):
     """Two tiny random sets with two shards each on a coarse grid, as files (shapes, formations,
     shards), and their results."""
-    from cagepipe import shapes
-
     folder = tmp_path_factory.mktemp("certified")
-    formations = study.study_formations([16, 32, 48], [20, 30])
-    study.write_formations(
-        folder / "formations.json", formations, finger_radius_mm=0.0, diameter_mm=80.0
-    )
-    files = {"shards": [], "shapes": []}
-    frames = []
-    for group, seed in (("a", 5), ("b", 2)):
-        shape_set = shapes.random_set(group, 4, seed=seed)
-        files["shapes"].append(folder / f"{shape_set.name}.parquet")
-        shapes.write_shape_set(shape_set, files["shapes"][-1])
-        for k in (0, 1):
-            chunk = shape_set.shapes[2 * k : 2 * k + 2]
-            r = study.run_shard(shape_set.name, chunk, formations, finger_radius_mm=0.0, grid=GRID)
-            files["shards"].append(folder / f"{shape_set.name}-{k}.parquet")
-            study.write_results(files["shards"][-1], r, grid=GRID, n_b=25)
-            frames.append(r)
-    return folder, files, pd.concat(frames, ignore_index=True)
+    files, results = write_tiny_study(folder, {"a": 5, "b": 2})
+    return folder, files, results
 
 
 def test_chunks_of_the_sample_concatenated_are_the_sample():

@@ -23,8 +23,8 @@ from cagepipe.study.certified_design import (
     sample_chunk,
     sample_shapes,
 )
+from tests.tiny_study import GRID, write_tiny_study
 
-GRID = Grid(80, 80, 48, 110.0)
 COARSE = Refinement(floor_cell_mm=1.0, floor_dtheta_deg=2.0, polish_levels=0)
 STUDY_GRID = Grid(150, 150, 144, 100.0)
 
@@ -242,20 +242,7 @@ def test_claims_judge_the_certified_rows_on_design_level_rates_and_keep_the_prod
 def tiny_study(tmp_path_factory):
     """Two tiny random sets, two shards each, on a coarse grid, as files."""
     folder = tmp_path_factory.mktemp("certified_design")
-    formations = study.study_formations([16, 32, 48], [20, 30])
-    study.write_formations(
-        folder / "formations.json", formations, finger_radius_mm=0.0, diameter_mm=80.0
-    )
-    files = {"shards": [], "shapes": []}
-    for group, seed in (("a", 5), ("b", 7)):
-        shape_set = shapes.random_set(group, 4, seed=seed)
-        files["shapes"].append(folder / f"{shape_set.name}.parquet")
-        shapes.write_shape_set(shape_set, files["shapes"][-1])
-        for k in (0, 1):
-            chunk = shape_set.shapes[2 * k : 2 * k + 2]
-            r = study.run_shard(shape_set.name, chunk, formations, finger_radius_mm=0.0, grid=GRID)
-            files["shards"].append(folder / f"{shape_set.name}-{k}.parquet")
-            study.write_results(files["shards"][-1], r, grid=GRID, n_b=25)
+    files, _ = write_tiny_study(folder, {"a": 5, "b": 7})
     return folder, files
 
 

@@ -277,6 +277,12 @@ def certified_shares(certified: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def retry_refinement(refinement: Refinement, rounds: int) -> Refinement | None:
+    """The second pass's schedule: `refinement` with `rounds` leak rounds, or None when that
+    is no more than the first pass's."""
+    return replace(refinement, max_rounds=rounds) if rounds > refinement.max_rounds else None
+
+
 def write_certified(path: str | Path, certified: pd.DataFrame, **metadata) -> None:
     """Write certified verdicts (parquet, atomic) with `metadata` (version added) under key
     ``cagepipe.certified``."""
@@ -325,9 +331,7 @@ def certify_file(
         n_b=n_b,
         supersample=supersample,
         refinement=refinement,
-        retry=replace(refinement, max_rounds=retry_rounds)
-        if retry_rounds > refinement.max_rounds
-        else None,
+        retry=retry_refinement(refinement, retry_rounds),
     )
     seconds = time.perf_counter() - start
     write_certified(

@@ -42,7 +42,13 @@ from cagepipe.caging.regions import CageResult, cage_test
 from cagepipe.errors import InputFileError
 from cagepipe.geometry.formation import rectangle
 from cagepipe.shapes.shape import ShapeSet
-from cagepipe.study.certified import PROOF_ONLY, PROOFS, VERDICT_FAILURES, stratified_share
+from cagepipe.study.certified import (
+    PROOF_ONLY,
+    PROOFS,
+    VERDICT_FAILURES,
+    retry_refinement,
+    stratified_share,
+)
 from cagepipe.study.tables import ALL_SETS
 
 BASIC = "basic"
@@ -447,8 +453,6 @@ def certify_design_file(
     undecided formations of a shape without a proven cage again with `retry_rounds` leak
     refinements when that exceeds the first pass's); written at `out`. Returns a JSON-ready
     summary: shapes, design proofs, formations certified, CPU seconds."""
-    from dataclasses import replace
-
     from cagepipe.shapes.io import read_shape_set
     from cagepipe.study.formations import read_formations
     from cagepipe.study.shards import read_results, read_shard_metadata
@@ -460,11 +464,7 @@ def certify_design_file(
     sample = sample_shapes(results, per_set=per_set, seed=seed)
     size = chunk_size or max(len(sample), 1)
     part = sample_chunk(sample, chunk=chunk, chunk_size=size)
-    retry = (
-        replace(refinement, max_rounds=retry_rounds)
-        if retry_rounds > refinement.max_rounds
-        else None
-    )
+    retry = retry_refinement(refinement, retry_rounds)
     keys = pd.MultiIndex.from_frame(part[["set", "shape_id"]])
     mine = results[pd.MultiIndex.from_frame(results[["set", "shape_id"]]).isin(keys)]
     start = time.process_time()
