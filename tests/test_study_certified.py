@@ -10,7 +10,8 @@ import pytest
 from cagepipe import study
 from cagepipe.caging.certify import Refinement
 from cagepipe.errors import InputFileError
-from cagepipe.study.certified import certified_shares, sample_caged, sample_chunk
+from cagepipe.study.certification.samples import sample_caged, sample_chunk
+from cagepipe.study.certification.shares import certified_shares
 from tests.tiny_study import GRID, write_tiny_study
 
 COARSE = Refinement(floor_cell_mm=1.0, floor_dtheta_deg=2.0, polish_levels=0)
@@ -85,7 +86,7 @@ def test_shares_per_stratum_are_plain_and_pooled_shares_weight_the_strata_by_siz
 
 
 def test_certified_rate_is_the_rate_times_the_cage_share_with_undecided_as_the_upper_bound():
-    from cagepipe.study.certified_rates import MIN_FORMATION_VERDICTS, certified_rate_tables
+    from cagepipe.study.certification.rates import MIN_FORMATION_VERDICTS, certified_rate_tables
 
     n = MIN_FORMATION_VERDICTS
     # random_a row 20: 2n verdicts of one formation, half cages, a quarter undecided
@@ -204,7 +205,9 @@ def test_chunks_of_the_sample_concatenated_are_the_sample():
 
 
 def test_the_sharded_certified_sample_equals_the_unsharded_one(tiny_study, tmp_path):
-    from cagepipe.study.certified import PROOFS, certify_file, read_certified
+    from cagepipe.study.certification.files import certify_file
+    from cagepipe.study.certification.verdict import PROOFS
+    from cagepipe.study.certification.verdicts import read_certified
 
     folder, files, results = tiny_study
     kw = {"per_set": 3, "seed": 1, "refinement": COARSE}
@@ -232,7 +235,7 @@ def test_the_sharded_certified_sample_equals_the_unsharded_one(tiny_study, tmp_p
 
 def test_a_verdict_the_grid_does_not_cage_is_recorded_undecided_with_its_reason(tiny_study):
     from cagepipe import shapes
-    from cagepipe.study.certified import certify_sample, read_certified
+    from cagepipe.study.certification.verdicts import certify_sample, read_certified
 
     _, files, results = tiny_study
     uncaged = results[(results["kind"] == "basic") & ~results["caged"]].head(1)
@@ -265,7 +268,7 @@ def test_a_second_pass_with_more_rounds_reruns_only_the_undecided_verdicts(tiny_
     from dataclasses import replace
 
     from cagepipe import shapes
-    from cagepipe.study.certified import certify_sample
+    from cagepipe.study.certification.verdicts import certify_sample
 
     _, files, results = tiny_study
     sample = sample_caged(results, per_set=3, seed=1)

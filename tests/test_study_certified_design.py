@@ -11,18 +11,18 @@ from cagepipe import shapes, study
 from cagepipe.caging.certify import Refinement
 from cagepipe.caging.cspace import Grid
 from cagepipe.errors import InputFileError
-from cagepipe.study.certified import PROOF_ONLY, certify_sample
-from cagepipe.study.certified_design import (
-    certify_design_file,
+from cagepipe.study.certification.designs import (
     certify_designs,
     design_formations,
     design_proof,
-    design_rate_table,
     design_row,
     read_design_proofs,
-    sample_chunk,
-    sample_shapes,
 )
+from cagepipe.study.certification.files import certify_file
+from cagepipe.study.certification.rates import design_rate_table
+from cagepipe.study.certification.samples import sample_chunk, sample_shapes
+from cagepipe.study.certification.verdict import PROOF_ONLY
+from cagepipe.study.certification.verdicts import certify_sample
 from tests.tiny_study import GRID, write_tiny_study
 
 COARSE = Refinement(floor_cell_mm=1.0, floor_dtheta_deg=2.0, polish_levels=0)
@@ -251,7 +251,7 @@ def test_the_sharded_design_certification_equals_the_unsharded_one(tiny_study, t
     kw = {"per_set": 3, "seed": 1, "refinement": COARSE, "retry_rounds": 20}
     for design in ("basic", "h30"):
         whole = tmp_path / f"whole-{design}.parquet"
-        certify_design_file(
+        certify_file(
             files["shards"], files["shapes"], folder / "formations.json", whole, design=design, **kw
         )
         parts = []
@@ -260,7 +260,7 @@ def test_the_sharded_design_certification_equals_the_unsharded_one(tiny_study, t
             shape = [p for p in files["shapes"] if p.stem == name]
             for k in range(2):
                 parts.append(tmp_path / f"{name}-{design}-{k}.parquet")
-                out = certify_design_file(
+                out = certify_file(
                     shards, shape, folder / "formations.json", parts[-1], design=design,
                     chunk=k, chunk_size=2, **kw,
                 )  # fmt: skip

@@ -97,7 +97,7 @@ def _study_figures(args: argparse.Namespace) -> int:
 
 
 def _study_certify(args: argparse.Namespace) -> int:
-    from cagepipe.study.certified import certify_file  # loads the certifier's kernels
+    from cagepipe.study.certification.files import certify_file  # the certifier's kernels
 
     options = study_options(args)
     g = grid_options(args)
@@ -120,7 +120,7 @@ def _study_certify(args: argparse.Namespace) -> int:
 
 
 def _study_certified_tables(args: argparse.Namespace) -> int:
-    from cagepipe.study.certified_rates import certified_tables_file
+    from cagepipe.study.certification.files import certified_tables_file
 
     shares = certified_tables_file(args.verdicts, args.study_tables, args.out, args.tables_dir)
     print(shares.to_string(index=False))
@@ -128,11 +128,11 @@ def _study_certified_tables(args: argparse.Namespace) -> int:
 
 
 def _study_certify_design(args: argparse.Namespace) -> int:
-    from cagepipe.study.certified_design import certify_design_file  # the certifier's kernels
+    from cagepipe.study.certification.files import certify_file  # the certifier's kernels
 
     o = study_options(args).certified_design
     g = grid_options(args)
-    summary = certify_design_file(
+    summary = certify_file(
         args.shards,
         args.shapes,
         args.formations,
@@ -150,7 +150,7 @@ def _study_certify_design(args: argparse.Namespace) -> int:
 
 
 def _study_certified_design_tables(args: argparse.Namespace) -> int:
-    from cagepipe.study.certified_design import design_tables_file
+    from cagepipe.study.certification.files import design_tables_file
 
     rates = design_tables_file(args.proofs, args.out, args.tables_dir)
     print(rates.to_string(index=False))

@@ -4,7 +4,7 @@ description: >-
   Metadata of certified verdicts, a chunk results/study/certified/{set}/{k}.parquet or the
   joined results/study/certified/verdicts.parquet, stored as JSON under the parquet
   schema-metadata key "cagepipe.certified". The rows are sampled caged verdicts of the study's
-  shards (its columns) plus the columns of cagepipe.study.certified.CERTIFIED_COLUMNS.
+  shards (its columns) plus the columns of cagepipe.study.certification.verdicts.CERTIFIED_COLUMNS.
 type: object
 required: [version]
 properties:

@@ -5,7 +5,7 @@ description: >-
   results/study/certified_design/{set}/{design}/{k}.parquet or the joined
   results/study/certified_design/shapes.parquet, stored as JSON under the parquet
   schema-metadata key "cagepipe.certified_design". One row a sampled shape and design, columns
-  cagepipe.study.certified_design.DESIGN_COLUMNS.
+  cagepipe.study.certification.designs.DESIGN_COLUMNS.
 type: object
 required: [version]
 properties:

@@ -2,9 +2,8 @@
 
 Modules in pipeline order: `formations` (the designs and their file), `shards` (caging tests of
 a chunk of shapes and the shard file), `tables` (rates), `sizes` (caged against uncaged shape
-sizes), `certified` (the certified sample of the caged verdicts), `certified_rates` (the
-certified rate next to the plain one) and `certified_design` (per sampled shape, whether a
-design cages it with a proven cage; the three load the certifier's kernels: not re-exported),
+sizes), `certification` (the certified sample of the caged verdicts, the certified rates and
+the design-level proofs; it loads the certifier's kernels: not re-exported),
 `claims` (the paper's claims), `summary` (what the viewer shows), `figures` (PNG, imports
 matplotlib: not re-exported here).
 """

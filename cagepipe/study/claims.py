@@ -13,7 +13,7 @@ from cagepipe.study.sizes import SMALL_QUANTILE
 from cagepipe.study.tables import ALL_SETS, BAND_POINTS
 
 DESIGN_BASIC = "basic"
-"""The basic design's name in the design-level table (`cagepipe.study.certified_design.BASIC`;
+"""The basic design's name in the design-level table (`cagepipe.study.certification.designs.BASIC`;
 that module loads the certifier, so claims does not import it)."""
 
 BAR_RATE = 0.90
@@ -71,7 +71,7 @@ def claims(
     (`proven_cage_claim`), and the basic-design and 8:3 claims on certified rates
     (`certified_basic_claim`, `certified_ratio_claim`; needs ``sweep_fixed_h`` in `sweep`),
     "undetermined" when they hold with undecided verdicts as cages but not as escapes. With the
-    design-level table (``certified_design_rate``, `cagepipe.study.certified_design`) those two
+    design-level table (``certified_design_rate``, `cagepipe.study.certification.designs`) those two
     are judged on it (`design_basic_claim`, `design_ratio_claim`) and the product estimator's
     verdicts follow as detail rows (``…_product``).
 
@@ -205,8 +205,9 @@ def claims(
 
 def proven_cage_claim(shares: pd.DataFrame) -> tuple[str, str, bool | None, str, str]:
     """(key, paper, verdict or None, measured, sample) of the claim that a caged verdict of
-    the box-centre rule is a cage, from ``certified_shares`` (`cagepipe.study.certified`):
-    reproduced when the certifier proves no sampled verdict an escape."""
+    the box-centre rule is a cage, from ``certified_shares``
+    (`cagepipe.study.certification.shares`): reproduced when the certifier proves no sampled
+    verdict an escape."""
     every_row = shares[shares["h_mm"].isna()].set_index("set")
     sets = [s for s in every_row.index if s != ALL_SETS]
     parts = [
@@ -250,7 +251,7 @@ def _certified_sample(shares: pd.DataFrame) -> str:
 
 def certified_basic_claim(rates: pd.DataFrame) -> tuple[str, str, bool | str | None, str, str]:
     """(key, paper, verdict, measured, sample) of the basic design's 90 % claim on the certified
-    rate (``certified_basic_rate``, `cagepipe.study.certified_rates`): checked with undecided
+    rate (``certified_basic_rate``, `cagepipe.study.certification.rates`): checked with undecided
     verdicts as escapes (certified_rate) and as cages (certified_rate_upper); "undetermined"
     when the two disagree, None when a set has no certified verdict."""
     t = rates.set_index("set")

@@ -49,7 +49,7 @@ def _errors(df: pd.DataFrame, column: str = "rate", interval: str = "ci") -> np.
 
 
 def _has_certified(df: pd.DataFrame) -> bool:
-    """Whether a rate table carries the certified rate (`cagepipe.study.certified_rates`)."""
+    """Whether a rate table carries the certified rate (`cagepipe.study.certification.rates`)."""
     return "certified_rate" in df.columns
 
 
@@ -347,7 +347,7 @@ def study_figures(
 
 def certified_figures(tables: str | Path, out_dir: str | Path) -> None:
     """Fig. 8 (basic design), Fig. 9-10 (rows) and Fig. 11 (formations) with the plain and the
-    certified rate, from the certified tables folder (`cagepipe.study.certified_rates`)."""
+    certified rate, from the certified tables folder (`cagepipe.study.certification.rates`)."""
     from cagepipe.study.tables import read_table
 
     out = Path(out_dir)

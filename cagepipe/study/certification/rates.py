@@ -1,13 +1,15 @@
-"""Certified caging rates: the study's plain rates scaled by the certified sample's shares.
+"""Certified caging rates: the study's plain rates scaled by the certified sample's shares,
+and the design-level rates of the design proofs.
 
 For a design level (the basic design, a row h, a formation) of a set, the certified rate is
 
     certified_rate = rate × share_cage,
 
 the plain rate (`cagepipe.study.tables`) times the share of that level's sampled caged
-verdicts the certifier proves cages (`cagepipe.study.certified`); undecided verdicts count as
-escapes, and ``certified_rate_upper = rate × (share_cage + share_undecided)`` counts them as
-cages, so the two bracket the rate the certifier could reach. For a formation the product
+verdicts the certifier proves cages (`cagepipe.study.certification.verdicts`); undecided
+verdicts count as escapes, and ``certified_rate_upper = rate × (share_cage +
+share_undecided)`` counts them as cages, so the two bracket the rate the certifier could
+reach. For a formation the product
 estimates the rate of proven cages (each caged shape has one verdict). For a row or the basic
 design it is an approximation: a shape is caged when any of its formations is, and one real
 cage among them suffices (the product, counting each caged shape real with the share of a
@@ -16,15 +18,19 @@ of verdicts (which leans either way).
 
 Interval: the product of the bounds of the rate's Wilson interval and the share's interval
 (Wilson; stratified shares at their effective sample size), wider than either alone.
+
+Design-level rates (`design_rate_table`) are shares of sampled shapes with each design proof
+(`cagepipe.study.certification.designs`), sets as strata weighted by their shapes.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
+import numpy as np
 import pandas as pd
 
-from cagepipe.study.certified import PROOFS, stratified_shares
+from cagepipe.study.certification.designs import BASIC, design_row
+from cagepipe.study.certification.shares import stratified_share, stratified_shares
+from cagepipe.study.certification.verdict import PROOFS
 from cagepipe.study.tables import ALL_SETS
 
 MIN_FORMATION_VERDICTS = 10
@@ -83,7 +89,8 @@ def certified_rate_tables(
         The study's ``basic_rate``, ``row_rate`` and ``formation_rate``
         (`cagepipe.study.tables.study_tables`).
     certified : DataFrame
-        Certified verdicts (`cagepipe.study.certified.certify_sample`, with stratum_caged).
+        Certified verdicts (`cagepipe.study.certification.verdicts.certify_sample`, with
+        stratum_caged).
 
     Returns
     -------
@@ -122,23 +129,93 @@ def certified_rate_tables(
     }
 
 
-def certified_tables_file(
-    certified_paths: list[str | Path],
-    study_tables: str | Path,
-    out: str | Path,
-    tables_dir: str | Path,
-) -> pd.DataFrame:
-    """The certified chunks joined into one verdict file at `out`, and into `tables_dir` the
-    shares (`certified_shares`) and the certified rate tables of the study's tables folder.
-    Returns the shares table."""
-    from cagepipe.study.certified import certified_shares, read_certified, write_certified
-    from cagepipe.study.tables import read_table, write_tables
+DESIGN_RATE_COLUMNS = (
+    "design",
+    "h_mm",
+    "set",
+    "n_shapes",
+    "set_shapes",
+    "n_plain_caged",
+    "plain_rate",
+    "plain_ci_low",
+    "plain_ci_high",
+    "n_cage",
+    "n_escape",
+    "n_undecided",
+    "n_error",
+    "certified_rate",
+    "certified_ci_low",
+    "certified_ci_high",
+    "certified_rate_upper",
+    "upper_ci_low",
+    "upper_ci_high",
+    "share_undecided",
+    "mean_tried",
+    "max_tried",
+    "median_cpu_ms",
+    "p90_cpu_ms",
+    "total_cpu_s",
+)
+"""Columns of ``certified_design_rate``: per design and set (and pooled, set 'all'), the
+sampled shapes, the plain rate on them, the counts of each design proof, the design-level
+certified rate (proven cages; undecided as escapes) and its upper value (undecided as cages),
+each with its Wilson 95 % interval, the undecided share, formations certified per shape
+(mean, max) and CPU time per shape (median, p90, total in s). Rates are fractions."""
 
-    certified = read_certified(certified_paths)
-    write_certified(out, certified, chunks=len(certified_paths))
-    study = {n: read_table(study_tables, n) for n in ("basic_rate", "row_rate", "formation_rate")}
-    shares = certified_shares(certified)
-    write_tables(
-        {"certified_shares": shares, **certified_rate_tables(study, certified)}, tables_dir
-    )
-    return shares
+
+def _share(d: pd.DataFrame, mask: pd.Series) -> tuple[float, float, float]:
+    """Share of `mask` among the shapes `d` with its 95 % interval, sets as strata weighted by
+    their shapes (one set: the plain Wilson interval)."""
+    strata = mask.astype(int).groupby(d["set"])
+    size = d.groupby("set")["set_shapes"].first()
+    return stratified_share(strata.sum(), strata.size(), size.loc[strata.size().index])
+
+
+def design_rate_table(proofs: pd.DataFrame) -> pd.DataFrame:
+    """Design-level rates of design proofs (`DESIGN_RATE_COLUMNS`), one row a design and set.
+
+    A set is one stratum (plain Wilson intervals); the pooled row (set 'all') weights the sets
+    by their shapes (set_shapes), with Wilson's interval at the effective sample size.
+    """
+    rows = []
+    designs = sorted(proofs["design"].unique(), key=lambda d: (d != BASIC, design_row(d) or 0))
+    sets = sorted(proofs["set"].unique())
+    for design in designs:
+        own = proofs[proofs["design"] == design]
+        for name in [*sets, ALL_SETS]:
+            d = own if name == ALL_SETS else own[own["set"] == name]
+            if d.empty:
+                continue
+            size = d.groupby("set")["set_shapes"].first()
+            plain = _share(d, d["plain_caged"])
+            cage = _share(d, d["proof"] == "cage")
+            upper = _share(d, d["proof"] != "escape")
+            undecided = _share(d, d["proof"] == "undecided")
+            rows.append(
+                {
+                    "design": design,
+                    "h_mm": design_row(design) if design != BASIC else np.nan,
+                    "set": name,
+                    "n_shapes": len(d),
+                    "set_shapes": int(size.sum()),
+                    "n_plain_caged": int(d["plain_caged"].sum()),
+                    "plain_rate": plain[0],
+                    "plain_ci_low": plain[1],
+                    "plain_ci_high": plain[2],
+                    **{f"n_{p}": int((d["proof"] == p).sum()) for p in PROOFS},
+                    "n_error": int((d["error"].fillna("") != "").sum()),
+                    "certified_rate": cage[0],
+                    "certified_ci_low": cage[1],
+                    "certified_ci_high": cage[2],
+                    "certified_rate_upper": upper[0],
+                    "upper_ci_low": upper[1],
+                    "upper_ci_high": upper[2],
+                    "share_undecided": undecided[0],
+                    "mean_tried": float(d["tried"].mean()),
+                    "max_tried": int(d["tried"].max()),
+                    "median_cpu_ms": float(d["cpu_ms"].median()),
+                    "p90_cpu_ms": float(d["cpu_ms"].quantile(0.9)),
+                    "total_cpu_s": float(d["cpu_ms"].sum() / 1000),
+                }
+            )
+    return pd.DataFrame(rows, columns=list(DESIGN_RATE_COLUMNS))
