@@ -135,7 +135,7 @@ def test_certified_rate_is_the_rate_times_the_cage_share_with_undecided_as_the_u
 
 
 def test_certified_claims_hold_fail_or_stay_undetermined_with_the_undecided_verdicts():
-    from cagepipe.study.claims import certified_basic_claim, certified_ratio_claim
+    from cagepipe.study.certified_claims import certified_basic_claim, certified_ratio_claim
 
     def basic(low: float, high: float) -> pd.DataFrame:
         cols = {"rate": 0.95, "ci_low": 0.9, "ci_high": 0.97, "n_shapes": 100, "n_certified": 8}
@@ -250,7 +250,7 @@ def test_a_verdict_the_grid_does_not_cage_is_recorded_undecided_with_its_reason(
 
 
 def test_the_proven_cage_claim_fails_on_one_proven_escape_and_names_its_sample():
-    from cagepipe.study.claims import proven_cage_claim
+    from cagepipe.study.certified_claims import proven_cage_claim
 
     proofs = pd.DataFrame(
         {"set": ["random_a"] * 3 + ["mpeg7"] * 3, "h_mm": [10.0] * 6, "proof": ["cage"] * 6}

@@ -157,7 +157,7 @@ def _design_table(rates: dict[tuple[str, str], tuple[float, float]]) -> pd.DataF
 
 
 def test_the_basic_design_claim_on_design_level_rates_holds_fails_or_stays_undetermined():
-    from cagepipe.study.claims import design_basic_claim
+    from cagepipe.study.certified_claims import design_basic_claim
 
     def verdict(mpeg7: tuple[float, float]) -> str:
         t = _design_table(
@@ -183,7 +183,7 @@ def test_the_basic_design_claim_on_design_level_rates_holds_fails_or_stays_undet
 
 
 def test_the_8_to_3_claim_on_design_level_rows_compares_h_3d_8_with_the_best_row():
-    from cagepipe.study.claims import design_ratio_claim
+    from cagepipe.study.certified_claims import design_ratio_claim
 
     def verdict(h30: tuple[float, float]) -> str | None:
         rows = {("h20", "all"): (0.50, 0.60), ("h30", "all"): h30, ("h40", "all"): (0.3, 0.4)}

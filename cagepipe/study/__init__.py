@@ -9,7 +9,8 @@ matplotlib: not re-exported here).
 """
 
 from cagepipe.stats import Z_95, wilson
-from cagepipe.study.claims import BAR_RATE, claims, claims_file, pooled_rate, write_claims
+from cagepipe.study.claim_rows import BAR_RATE, pooled_rate
+from cagepipe.study.claims import claims, claims_file, write_claims
 from cagepipe.study.formations import (
     FORMAT_VERSION,
     KINDS,
