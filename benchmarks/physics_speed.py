@@ -23,6 +23,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np
 
+from cagepipe.arm.pick_path import straight_pick
 from cagepipe.caging.cspace import Grid
 from cagepipe.geometry.formation import Hand
 from cagepipe.geometry.polygon import Polygon
@@ -30,7 +31,7 @@ from cagepipe.grasp.plan import plan_grasp
 from cagepipe.physics.outcome import evaluate, finger_clearance_mm
 from cagepipe.physics.pick import PhysicsSettings, run_pick
 from cagepipe.physics.scene import ContactSettings, build_scene
-from cagepipe.physics.simulate import simulate, straight_pick
+from cagepipe.physics.simulate import simulate
 
 TRIANGLE = Polygon(np.array([[-26.0, -15.0], [26.0, -15.0], [0.0, 30.0]]))
 HAND = Hand()

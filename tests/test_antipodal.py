@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from cagepipe.errors import PlanError
+from cagepipe.geometry.parallel_jaw import ParallelJaw
 from cagepipe.geometry.polygon import Polygon, distance
-from cagepipe.grasp.antipodal import JawGrasp, ParallelJaw, _close_many, close_jaws, plan_antipodal
+from cagepipe.grasp.antipodal import JawGrasp, _close_many, close_jaws, plan_antipodal
 
 BOX = Polygon([[-25, -15], [25, -15], [25, 15], [-25, 15]])  # 50 x 30 mm
 JAW = ParallelJaw()  # r_f = 5 mm, 10..80 mm, μ = 0.4 (cone half-angle 21.8°)

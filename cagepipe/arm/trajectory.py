@@ -19,6 +19,7 @@ import numpy as np
 
 from cagepipe.arm.katana import VELOCITY_RAD_S, Katana, TopDownPose, check_limits
 from cagepipe.errors import KinematicsError
+from cagepipe.physics.hand_path import Phase
 
 PHASES = ("approach", "descend", "squeeze", "lift", "carry", "lower", "release", "retreat")
 HOME_RAD = (0.0, 1.4, -1.2, 1.7707963267948966, 0.0)
@@ -99,15 +100,6 @@ class GraspTask:
     lift_height_mm: float = 60.0
     symmetry_order: int = 2
     home_rad: tuple[float, ...] = HOME_RAD
-
-
-@dataclass(frozen=True)
-class Phase:
-    """A named time interval [start_s, end_s] of a trajectory."""
-
-    name: str
-    start_s: float
-    end_s: float
 
 
 @dataclass(frozen=True)

@@ -17,8 +17,9 @@ import numpy as np
 
 from cagepipe.errors import PhysicsError
 from cagepipe.geometry.polygon import Polygon, distance
+from cagepipe.physics.hand_path import HandPath
 from cagepipe.physics.scene import HandModel
-from cagepipe.physics.simulate import HandPath, Simulation
+from cagepipe.physics.simulate import Simulation
 
 LIFTED_AND_HELD = "lifted and held"
 LANDED = "finger landed on the object"

@@ -19,8 +19,9 @@ import numpy as np
 
 from cagepipe.errors import PhysicsError
 from cagepipe.geometry.formation import Hand
+from cagepipe.geometry.parallel_jaw import ParallelJaw
 from cagepipe.geometry.polygon import Polygon
-from cagepipe.grasp.antipodal import ParallelJaw
+from cagepipe.physics.hand_path import HandPath
 from cagepipe.physics.outcome import (
     OutcomeCriteria,
     PhysicsOutcome,
@@ -29,7 +30,7 @@ from cagepipe.physics.outcome import (
     landed,
 )
 from cagepipe.physics.scene import ContactSettings, HandModel, ObjectModel, Scene, build_scene
-from cagepipe.physics.simulate import HandPath, Simulation, simulate
+from cagepipe.physics.simulate import Simulation, simulate
 
 
 @dataclass(frozen=True)

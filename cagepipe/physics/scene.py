@@ -26,8 +26,8 @@ import shapely
 
 from cagepipe.errors import PhysicsError
 from cagepipe.geometry.formation import Hand
+from cagepipe.geometry.parallel_jaw import ParallelJaw
 from cagepipe.geometry.polygon import Polygon
-from cagepipe.grasp.antipodal import ParallelJaw
 
 _MM = 1e-3
 _MIN_PIECE_MM2 = 1e-3

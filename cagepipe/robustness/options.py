@@ -7,7 +7,7 @@ from typing import ClassVar
 
 from cagepipe.caging.cspace import Grid
 from cagepipe.geometry.formation import Hand
-from cagepipe.grasp.antipodal import ParallelJaw
+from cagepipe.geometry.parallel_jaw import ParallelJaw
 from cagepipe.options import N_B_BOXES, require
 from cagepipe.shapes.demo import DEMO_OUTLINES
 

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cagepipe.arm.pick_path import straight_pick
 from cagepipe.caging import certify as cert
 from cagepipe.caging.cspace import Grid
 from cagepipe.geometry.formation import Hand
@@ -29,7 +30,6 @@ from cagepipe.grasp.squeeze import HELD, certified_squeeze
 from cagepipe.physics.outcome import PhysicsOutcome
 from cagepipe.physics.pick import PhysicsSettings, run_pick
 from cagepipe.physics.scene import HandModel
-from cagepipe.physics.simulate import straight_pick
 
 METHODS = (
     "caging_optimal",

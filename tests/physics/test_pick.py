@@ -6,15 +6,16 @@ import functools
 import numpy as np
 import pytest
 
+from cagepipe.arm.pick_path import straight_pick
 from cagepipe.caging.cspace import Grid
 from cagepipe.geometry.formation import Hand
+from cagepipe.geometry.parallel_jaw import ParallelJaw
 from cagepipe.geometry.polygon import Polygon
-from cagepipe.grasp.antipodal import JawGrasp, ParallelJaw, close_jaws
+from cagepipe.grasp.antipodal import JawGrasp, close_jaws
 from cagepipe.grasp.plan import PLANNED, plan_grasp
 from cagepipe.physics.outcome import DROPPED, LANDED, SLIPPED, SQUEEZED_OUT
 from cagepipe.physics.pick import PhysicsSettings, run_pick
 from cagepipe.physics.scene import ContactSettings
-from cagepipe.physics.simulate import straight_pick
 
 SETTINGS = PhysicsSettings()
 JAW = ParallelJaw()

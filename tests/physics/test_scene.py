@@ -7,8 +7,8 @@ import shapely
 
 from cagepipe.errors import PhysicsError
 from cagepipe.geometry.formation import Hand
+from cagepipe.geometry.parallel_jaw import ParallelJaw
 from cagepipe.geometry.polygon import Polygon
-from cagepipe.grasp.antipodal import ParallelJaw
 from cagepipe.physics.scene import (
     ContactSettings,
     HandModel,

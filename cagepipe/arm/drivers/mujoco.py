@@ -1,7 +1,7 @@
 """`mujoco` driver: the pick executed in physics, so that "picked up" means picked up.
 
 The arm stays kinematic: the hand is a body that follows the trajectory's tool frame from the
-descend to the end of the lift, then holds (`cagepipe.physics.simulate.path_from_trajectory`);
+descend to the end of the lift, then holds (`cagepipe.arm.pick_path.path_from_trajectory`);
 the carry, lower and release are not simulated. Before the descent an exact clearance check of
 the fingers against the object decides "finger landed on the object" without simulating it.
 The executed joint motion is the commanded one; the physics outcome goes to the report, and
@@ -19,15 +19,16 @@ import pandas as pd
 
 from cagepipe.arm.drivers import Execution, KatanaDriver, limit_violations
 from cagepipe.arm.katana import Katana
+from cagepipe.arm.pick_path import path_from_trajectory
 from cagepipe.arm.trajectory import Trajectory
 from cagepipe.files import atomic_path
 from cagepipe.geometry.formation import Hand
+from cagepipe.geometry.parallel_jaw import ParallelJaw
 from cagepipe.geometry.polygon import Polygon
-from cagepipe.grasp.antipodal import ParallelJaw
 from cagepipe.physics.outcome import PhysicsOutcome
 from cagepipe.physics.pick import PhysicsSettings, run_pick
 from cagepipe.physics.scene import Scene
-from cagepipe.physics.simulate import Simulation, path_from_trajectory
+from cagepipe.physics.simulate import Simulation
 
 
 @dataclass(frozen=True)
