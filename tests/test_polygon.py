@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -115,7 +116,12 @@ def test_json_vertices_must_be_plain_numbers(tmp_path, vertices, message):
 def test_star_shaped_outlines_are_simple(radii, turn):
     a = turn + 2 * np.pi * np.arange(len(radii)) / len(radii)
     r = np.asarray(radii)
-    Polygon(np.c_[r * np.cos(a), r * np.sin(a)])  # must not raise
+    p = Polygon(np.c_[r * np.cos(a), r * np.sin(a)])
+    assert len(p.vertices_mm) == len(radii)
+    assert shapely.LinearRing(p.vertices_mm).is_simple  # shapely's own simplicity test agrees
+    fan = 0.5 * np.sum(r * np.roll(r, -1)) * np.sin(2 * np.pi / len(radii))
+    assert p.area_mm2 == pytest.approx(fan, rel=1e-9)  # the fan of triangles about the centre
+    assert contains(p, np.zeros((1, 2)))[0]  # star-shaped about the origin
 
 
 @settings(max_examples=60, deadline=None)
