@@ -13,6 +13,7 @@ from cagepipe.arm.options import ReplayOptions
 from cagepipe.cli import build_parser
 from cagepipe.cli.args import grid_options, plan_options
 from cagepipe.errors import ConfigError
+from cagepipe.geometry.formation import Hand
 from cagepipe.grasp.options import PlanOptions
 from cagepipe.options import GridOptions, config_defaults, from_section
 from cagepipe.robustness import RobustnessOptions
@@ -26,6 +27,7 @@ CONFIG = yaml.safe_load((REPO / "workflow/config.yaml").read_text())
 STAGES = {
     "capture": PerceptionOptions,
     "grid": GridOptions,
+    "hand": Hand,
     "plan": PlanOptions,
     "replay": ReplayOptions,
     "robustness": RobustnessOptions,
@@ -83,7 +85,9 @@ def test_the_shipped_config_section_builds_its_options(section):
     [
         ("plan", {"width_step": 2.0}, r"plan\.width_step: unknown key; valid: .*width_step_mm"),
         ("plan", {"width_step_mm": 0}, r"plan\.width_step_mm = 0\.0 is out of range; valid: > 0"),
-        ("plan", {"finger_radius_mm": float("nan")}, r"plan\.finger_radius_mm: .*finite"),
+        ("hand", {"finger_radius_mm": float("nan")}, r"hand\.finger_radius_mm: .*finite"),
+        ("hand", {"finger_radius_mm": -1}, r"hand: finger radius must be >= 0 mm, got -1"),
+        ("hand", {"width_min_mm": 90}, r"hand: hand width range must satisfy 0 < min < max"),
         ("plan", {"square": "yes"}, r"plan\.square: expected true or false"),
         ("grid", {"n_b_boxes": 2.5}, r"grid\.n_b_boxes: expected an integer"),
         ("study", {"sweep": {"step_mm": -5}}, r"study\.sweep\.step_mm = -5\.0 is out of range"),
@@ -91,7 +95,7 @@ def test_the_shipped_config_section_builds_its_options(section):
         ("grid", {"supersample": 2}, r"grid\.supersample = 2 .* odd integer"),
         ("robustness", {"frames": 0}, r"robustness\.frames = 0 is out of range"),
         ("robustness", {"demo_objects": ["sphere"]}, r"robustness\.demo_objects .*box"),
-        ("robustness", {"hand": {"width_mm": 3}}, r"robustness\.hand\.width_mm: unknown key"),
+        ("hand", {"width_mm": 3}, r"hand\.width_mm: unknown key"),
         ("replay", {"grasp_height_mm": -50}, r"replay\.grasp_height_mm = -50\.0 is out of range"),
         ("replay", {"place": {"x_mm": 1}}, r"replay\.place: .*y_mm"),
         ("replay", {"control_rate_hz": 0}, r"replay\.control_rate_hz = 0\.0 is out of range"),
@@ -106,14 +110,38 @@ def test_a_bad_value_is_one_error_naming_its_key(section, values, message):
 
 
 def test_cli_flags_override_the_section_they_are_handed():
-    sections = {"plan": {"width_step_mm": 4.0, "finger_radius_mm": 3.0}, "grid": {"nx_boxes": 60}}
+    sections = {
+        "hand": {"finger_radius_mm": 3.0, "width_max_mm": 70.0},
+        "plan": {"width_step_mm": 4.0, "square": True},
+        "grid": {"nx_boxes": 60},
+    }
     argv = ["plan", "--polygon", "p.json", "--out", "o.json", "--options", json.dumps(sections)]
-    args = build_parser(["plan"]).parse_args([*argv, "--width-step", "3"])
+    args = build_parser(["plan"]).parse_args([*argv, "--width-step", "3", "--finger-radius", "2"])
     options, grid = plan_options(args), grid_options(args)
-    assert options.width_step_mm == 3.0 and options.finger_radius_mm == 3.0
+    assert options.width_step_mm == 3.0
+    assert options.hand == Hand(width_max_mm=70.0, finger_radius_mm=2.0, square=True)
     assert grid.nx_boxes == 60 and grid.ny_boxes == GridOptions().ny_boxes
     args = build_parser(["plan"]).parse_args(argv[:5])
     assert plan_options(args) == PlanOptions() and grid_options(args) == GridOptions()
+
+
+def test_the_plan_and_the_robustness_experiment_read_one_hand_section():
+    from cagepipe.cli.robustness import robustness_options
+
+    hand = {"fixed_distance_mm": 25.0, "width_min_mm": 12.0, "width_max_mm": 70.0}
+    sections = json.dumps({"hand": hand, "plan": {}, "robustness": {"captures": 1}})
+    plan = build_parser(["plan"]).parse_args(
+        ["plan", "--polygon", "p", "--out", "o", "--options", sections]
+    )
+    run = ["robustness", "run", "--objects", "o.json", "--object", "box", "--out", "t.parquet"]
+    robust = build_parser(["robustness"]).parse_args([*run, "--options", sections])
+    assert plan_options(plan).hand == robustness_options(robust).hand == Hand(**hand)
+    assert PlanOptions(hand=Hand(**hand), square=True).hand == Hand(**hand, square=True)
+    twice = json.dumps({"hand": hand, "robustness": {"hand": hand}})
+    with pytest.raises(
+        ConfigError, match=r"robustness\.hand: unknown key; the hand is config section hand"
+    ):
+        robustness_options(build_parser(["robustness"]).parse_args([*run, "--options", twice]))
 
 
 def test_shape_flags_override_the_shapes_section():

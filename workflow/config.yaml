@@ -73,11 +73,12 @@ replay:
     sample_hz: 100.0
     lift_tolerance_mm: 5.0
     slip_tolerance_mm: 1.0
-plan:
+hand:
   fixed_distance_mm: 30.0
   width_min_mm: 10.0
   width_max_mm: 80.0
   finger_radius_mm: 5.0
+plan:
   square: false
   width_step_mm: 2.0
   certified: false
@@ -107,7 +108,6 @@ robustness:
   pose_jitter_mm: 10.0
   frames: 20
   width_step_mm: 2.0
-  hand: {fixed_distance_mm: 30.0, width_min_mm: 10.0, width_max_mm: 80.0, finger_radius_mm: 5.0}
   friction: 0.4
   approach_margin_mm: 5.0
   antipodal_theta_step_deg: 5.0

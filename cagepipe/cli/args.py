@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from cagepipe.geometry.formation import Hand
 from cagepipe.grasp.options import PlanOptions
 from cagepipe.options import GridOptions, from_section, section_from_json
 
@@ -103,14 +104,15 @@ def numbers(text: str) -> list[float]:
 
 
 def add_hand_arguments(parser: argparse.ArgumentParser) -> None:
-    """The one-actuator hand of `cagepipe cspace` and `cagepipe plan` (override ``plan``)."""
-    d = PlanOptions()
+    """The hand of `cagepipe cspace` and `cagepipe plan` (override sections ``hand`` and
+    ``plan``)."""
+    d, h = PlanOptions(), Hand()
     parser.add_argument(
         "--fixed-distance",
         type=float,
         default=None,
         metavar="H",
-        help=f"fixed inter-finger distance h along y in mm (default {d.fixed_distance_mm:g})",
+        help=f"fixed inter-finger distance h along y in mm (default {h.fixed_distance_mm:g})",
     )
     parser.add_argument(
         "--width-range",
@@ -118,14 +120,14 @@ def add_hand_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         metavar="MIN,MAX",
         help="actuated inter-finger distance w along x in mm "
-        f"(default {d.width_min_mm:g},{d.width_max_mm:g})",
+        f"(default {h.width_min_mm:g},{h.width_max_mm:g})",
     )
     parser.add_argument(
         "--finger-radius",
         type=float,
         default=None,
         metavar="R",
-        help=f"finger radius r_f in mm (default {d.finger_radius_mm:g}, an assumption)",
+        help=f"finger radius r_f in mm (default {h.finger_radius_mm:g}, an assumption)",
     )
     parser.add_argument(
         "--square", action="store_true", default=None, help="the Fig. 1(d) hand: w = h"
@@ -141,17 +143,28 @@ def add_hand_arguments(parser: argparse.ArgumentParser) -> None:
     add_grid_arguments(parser)
 
 
-def plan_options(args: argparse.Namespace) -> PlanOptions:
-    """PlanOptions of config section ``plan`` (from ``--options``) with the hand flags on top."""
+def hand_options(args: argparse.Namespace) -> Hand:
+    """The hand of config section ``hand`` (from ``--options``) with the hand flags on top."""
     w_min, w_max = args.width_range if args.width_range is not None else (None, None)
     return from_section(
-        PlanOptions,
-        section_from_json(args.options, name="plan"),
-        name="plan",
+        Hand,
+        section_from_json(args.options, name="hand"),
+        name="hand",
         fixed_distance_mm=args.fixed_distance,
         width_min_mm=w_min,
         width_max_mm=w_max,
         finger_radius_mm=args.finger_radius,
+    )
+
+
+def plan_options(args: argparse.Namespace) -> PlanOptions:
+    """PlanOptions of config sections ``hand`` and ``plan`` (from ``--options``) with the hand
+    and plan flags on top."""
+    return from_section(
+        PlanOptions,
+        section_from_json(args.options, name="plan"),
+        name="plan",
+        hand=hand_options(args),
         square=args.square,
         width_step_mm=args.width_step,
         certified=args.certified,

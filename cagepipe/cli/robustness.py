@@ -8,13 +8,18 @@ import time
 
 from cagepipe import robustness
 from cagepipe.cli.args import add_options_argument, numbers, pair
+from cagepipe.errors import ConfigError
 from cagepipe.options import from_section, section_from_json
 from cagepipe.shapes.shape import DIAMETER_MM
 
 
 def robustness_options(args: argparse.Namespace) -> robustness.RobustnessOptions:
-    """RobustnessOptions of sections ``robustness`` and ``grid`` (``--options``), flags on top."""
+    """RobustnessOptions of sections ``robustness``, ``hand`` and ``grid`` (``--options``), flags
+    on top."""
     section = dict(section_from_json(args.options, name="robustness"))
+    if "hand" in section:
+        raise ConfigError("robustness.hand: unknown key; the hand is config section hand")
+    section["hand"] = section_from_json(args.options, name="hand")
     grid = section_from_json(args.options, name="grid")
     for key, field in (("n_b_boxes", "n_b"), ("ntheta_boxes", "ntheta_boxes")):
         if key in grid:

@@ -1,8 +1,9 @@
-"""Options of the plan stage (config section ``plan``): the hand, the width step, the rule."""
+"""Options of the plan stage (config sections ``hand`` and ``plan``): the hand, the width step,
+the rule."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 from cagepipe.geometry.formation import Hand
 from cagepipe.options import require
@@ -14,14 +15,11 @@ class PlanOptions:
 
     Attributes
     ----------
-    fixed_distance_mm : float
-        Fixed inter-finger distance h along y (3/8 of the 80 mm circle).
-    width_min_mm, width_max_mm : float
-        Actuated inter-finger distance w along x, closed and open.
-    finger_radius_mm : float
-        Pole finger radius r_f (an assumption; the paper does not give it).
+    hand : Hand
+        The hand planned with: config section ``hand``, made the square hand when `square`.
     square : bool
-        Plan with the Fig. 1(d) square hand (w = h, one actuator) instead.
+        Plan with the Fig. 1(d) square version of the hand (w = h, one actuator); it decides
+        ``hand.square``.
     width_step_mm : float
         Step of the open widths planned over and closed through in the squeeze.
     certified : bool
@@ -31,10 +29,7 @@ class PlanOptions:
         (`caging.certify`) and take the largest certified margin (`grasp.certified`).
     """
 
-    fixed_distance_mm: float = 30.0
-    width_min_mm: float = 10.0
-    width_max_mm: float = 80.0
-    finger_radius_mm: float = 5.0
+    hand: Hand = field(default_factory=Hand)
     square: bool = False
     width_step_mm: float = 2.0
     certified: bool = False
@@ -42,18 +37,6 @@ class PlanOptions:
 
     def __post_init__(self) -> None:
         require(self.width_step_mm > 0, "plan.width_step_mm", self.width_step_mm, "> 0 mm")
-        require(
-            self.finger_radius_mm >= 0, "plan.finger_radius_mm", self.finger_radius_mm, ">= 0 mm"
-        )
-        self.hand  # noqa: B018  (the hand checks its own widths and fixed distance)
-
-    @property
-    def hand(self) -> Hand:
-        """The one-actuator hand (or the square hand) of these options."""
-        return Hand(
-            self.fixed_distance_mm,
-            self.width_min_mm,
-            self.width_max_mm,
-            self.finger_radius_mm,
-            self.square,
-        )
+        require(isinstance(self.hand, Hand), "hand", self.hand, "a Hand")
+        if self.hand.square != self.square:
+            object.__setattr__(self, "hand", replace(self.hand, square=self.square))

@@ -36,7 +36,8 @@ class RobustnessOptions:
     width_step_mm : float
         Step between the caging hand's open widths.
     hand : Hand
-        The one-actuator hand (the square hand copies its range and finger radius).
+        The one-actuator hand (config section ``hand``; the square hand and the jaws copy its
+        range and finger radius).
     friction : float
         μ of the antipodal baseline.
     approach_margin_mm : float

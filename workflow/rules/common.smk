@@ -394,9 +394,11 @@ def robustness_section(experiment):
 
 
 def robustness_options(wildcards):
-    """`--options` of an experiment: its robustness section and the grid section."""
+    """`--options` of an experiment: its robustness section, the hand and the grid sections."""
     section = robustness_section(wildcards.experiment)
-    return json.dumps({"robustness": section, "grid": config["grid"]}, sort_keys=True)
+    return json.dumps(
+        {"robustness": section, "hand": config["hand"], "grid": config["grid"]}, sort_keys=True
+    )
 
 
 def robustness_items(experiment="robustness"):

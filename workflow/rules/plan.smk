@@ -11,7 +11,7 @@ rule cspace:
     benchmark:
         "results/benchmarks/cspace/{capture}.tsv"
     params:
-        options=stage_options("plan", "grid"),
+        options=stage_options("hand", "plan", "grid"),
     conda:
         "../envs/cagepipe.yaml"
     shell:
@@ -31,7 +31,7 @@ rule plan:
         "results/benchmarks/plan/{capture}.tsv"
     params:
         env=RERUN_ENV,
-        options=stage_options("plan", "grid"),
+        options=stage_options("hand", "plan", "grid"),
         rerun=rerun_arg,
     conda:
         "../envs/cagepipe.yaml"

@@ -208,10 +208,14 @@ properties:
             type: integer
             minimum: 1
             default: 100
-  plan:
-    description: grasp plans by caging with the one-actuator hand (target plans)
+  hand:
+    description: >
+      the one-actuator hand of section V (h fixed along y, w actuated along x), read by plan
+      and robustness (the square hand and the antipodal jaws share its range and fingers);
+      replay reads the hand a plan carries
     type: object
     default: {}
+    additionalProperties: false
     properties:
       fixed_distance_mm:
         description: fixed inter-finger distance h along y (3/8 of the 80 mm circle)
@@ -233,8 +237,13 @@ properties:
         type: number
         minimum: 0
         default: 5.0
+  plan:
+    description: grasp plans by caging with the hand of section hand (target plans)
+    type: object
+    default: {}
+    properties:
       square:
-        description: plan with the Fig. 1(d) square hand (w = h, one actuator) instead
+        description: plan with the Fig. 1(d) square version of the hand (w = h, one actuator)
         type: boolean
         default: false
       width_step_mm:
@@ -543,15 +552,6 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 2.0
-      hand:
-        description: the one-actuator hand (section V); the square hand and the jaws share its range and fingers
-        type: object
-        default: {}
-        properties:
-          fixed_distance_mm: {type: number, exclusiveMinimum: 0, default: 30.0, description: inter-finger distance h along y}
-          width_min_mm: {type: number, exclusiveMinimum: 0, default: 10.0, description: closed width w}
-          width_max_mm: {type: number, exclusiveMinimum: 0, default: 80.0, description: open width w}
-          finger_radius_mm: {type: number, minimum: 0, default: 5.0, description: pole radius r_f (an assumption)}
       friction:
         description: friction coefficient μ of the antipodal baseline
         type: number
