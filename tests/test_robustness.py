@@ -13,7 +13,7 @@ import pytest
 from rerun.chunk import RrdReader
 
 from cagepipe import robustness, viz
-from cagepipe.caging.certify import Refinement, exact_clearance
+from cagepipe.caging.certify import Refinement, workspace_gap_mm
 from cagepipe.caging.clearance import optimal_configuration
 from cagepipe.caging.cspace import Grid
 from cagepipe.cli import main
@@ -86,7 +86,7 @@ def test_free_configuration_on_a_coarse_obstacle_box_is_scored_by_the_certifier(
     step = np.append((centroid - nearest) / np.linalg.norm(centroid - nearest), 0.0)
 
     def gap(t):
-        return float(exact_clearance(maps.local_polygon, formation, local + t * step))
+        return float(workspace_gap_mm(maps.local_polygon, formation, local + t * step))
 
     lo, hi = 0.0, 20.0
     assert gap(lo) > 0.05 and gap(hi) < 0

@@ -26,7 +26,7 @@ from cagepipe.caging.certify import (
     Refinement,
     best_configuration,
     certify,
-    exact_clearance,
+    workspace_gap_mm,
 )
 from cagepipe.caging.clearance import CagingConfiguration, optimal_configuration
 from cagepipe.grasp.maps import HandMaps
@@ -128,7 +128,7 @@ def _candidate(
 
 def _configuration(maps: HandMaps, k: int, q: np.ndarray, margin: Margins) -> CagingConfiguration:
     formation = maps.formation(k)
-    exact = float(exact_clearance(maps.local_polygon, formation, q))
+    exact = float(workspace_gap_mm(maps.local_polygon, formation, q))
     rotation_mm = formation.reach_mm * np.radians(margin.rotation_deg)
     combined = min(margin.translation_mm, rotation_mm, exact)
     box = maps.grid.box_of(float(q[0]), float(q[1]), float(q[2]))

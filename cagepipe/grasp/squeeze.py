@@ -165,7 +165,7 @@ def _free_seeds(polygon, formation, region: cert.Region) -> np.ndarray:
     climb in the boxes whose centres are least in collision."""
     lo, hi = region.partition.extents(region.boxes)
     centres = 0.5 * (lo + hi)
-    gap = cert.exact_clearance(polygon, formation, centres)
+    gap = cert.workspace_gap_mm(polygon, formation, centres)
     free = gap > 0
     if free.any():
         return np.column_stack([centres[free], gap[free]])

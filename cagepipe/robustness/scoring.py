@@ -119,7 +119,7 @@ class TrueCages:
         width = float(maps.widths_mm[k])
         formation = maps.formation(k)
         q = np.asarray(q_table, dtype=np.float64) - [*maps.centre_mm, 0.0]
-        gap = float(cert.exact_clearance(maps.local_polygon, formation, q))
+        gap = float(cert.workspace_gap_mm(maps.local_polygon, formation, q))
 
         def done(caged, held, boxes, reason, proof, squeeze=None):
             ms = (time.perf_counter() - t0) * 1e3

@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from cagepipe.caging.certify import Refinement, exact_clearance, margins
+from cagepipe.caging.certify import Refinement, margins, workspace_gap_mm
 from cagepipe.caging.cspace import Grid
 from cagepipe.errors import CagepipeError, CaptureError, InputFileError, PlanError
 from cagepipe.files import atomic_path
@@ -130,7 +130,7 @@ def _random_certified(plan: Plan, rng: np.random.Generator) -> tuple[np.ndarray,
     q[2] %= 2 * np.pi
     formation = plan.maps.formation(plan.chosen)
     m = margins(region, q)
-    exact = float(exact_clearance(plan.maps.local_polygon, formation, q))
+    exact = float(workspace_gap_mm(plan.maps.local_polygon, formation, q))
     margin = min(m.translation_mm, formation.reach_mm * np.radians(m.rotation_deg), exact)
     return q + np.array([*plan.maps.centre_mm, 0.0]), margin
 

@@ -1,0 +1,66 @@
+"""Multi-resolution cage certification: proven cage, proven escape, or undecided at a floor.
+
+The coarse caging test decides at box centres (plain rule: false cages through sub-box
+passages) or with whole-box margins on one coarse grid (certified rule: true cages rejected).
+The certifier decides one candidate configuration q0 of the formation (collision-free, in
+the polygon's frame) on grids refined from the coarse one by halving the box size c and the
+θ box Δθ, level by level, until the answer is proven or the floor is reached.
+
+Boxes of level ℓ nest in the coarse grid's boxes: box (t, i, j) spans
+x ∈ -L + [i, i+1]·c_ℓ, y ∈ -L + [j, j+1]·c_ℓ, θ ∈ -Δθ₀/2 + [t, t+1]·Δθ_ℓ (θ periodic).
+Over a box, finger k's centre stays within ρ_k = (c_ℓ/2)·√2 + 2|f_k|·sin(Δθ_ℓ/4) of where
+the box centre puts it. With g(p) = signed distance of p to the exact polygon minus r_f
+(1-Lipschitz, negative where the finger disc at p overlaps the object):
+
+- a box is a *wall* when g ≤ -ρ_k for some finger k (every configuration in it collides);
+- a box is *certainly free* when g ≥ ρ_k for every finger (every configuration in it is free);
+- otherwise it is *uncertain*.
+
+A box whose centre is farther than R_far = R_obj + reach + r_f + c_ℓ from the polygon's
+centroid is *far*: every configuration in it, and on the ray outwards from it, is free, so
+reaching a far box means reaching infinity.
+
+Modules, one concept each: `answers` (proofs, schedule, certificate), `field` (the distance
+lattice, exact workspace gaps), `kernels` and `sweep_kernels` (numba, over one structured
+argument each), `partition` (levels and box statuses), `sweep` (the search kept from round
+to round), `exact_escape` (exact paths through a chain of boxes), `rounds` (`certify`) and
+`certified_margins`.
+"""
+
+from cagepipe.caging.certify.answers import (
+    CAGE,
+    ESCAPE,
+    FREE,
+    UNCERTAIN,
+    UNDECIDED,
+    WALL,
+    Certificate,
+    CertifyError,
+    Level,
+    Refinement,
+    Region,
+)
+from cagepipe.caging.certify.certified_margins import Margins, best_configuration, margins
+from cagepipe.caging.certify.field import free_in_box, workspace_gap_mm
+from cagepipe.caging.certify.rounds import certify, certify_verdict
+
+__all__ = [
+    "CAGE",
+    "ESCAPE",
+    "FREE",
+    "UNCERTAIN",
+    "UNDECIDED",
+    "WALL",
+    "Certificate",
+    "CertifyError",
+    "Level",
+    "Margins",
+    "Refinement",
+    "Region",
+    "best_configuration",
+    "certify",
+    "certify_verdict",
+    "free_in_box",
+    "margins",
+    "workspace_gap_mm",
+]

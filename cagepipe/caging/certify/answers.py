@@ -1,0 +1,241 @@
+"""The certifier's answers and schedule: proofs, box statuses, Refinement, Level, Region,
+Certificate."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from cagepipe.caging.cspace import Grid
+from cagepipe.caging.escape import EscapePath
+from cagepipe.errors import CagepipeError
+
+if TYPE_CHECKING:
+    from cagepipe.caging.certify.partition import Partition
+
+CAGE = "cage"
+ESCAPE = "escape"
+UNDECIDED = "undecided"
+
+WALL, UNCERTAIN, FREE = 0, 1, 2
+
+
+class CertifyError(CagepipeError, ValueError):
+    """A certification request is invalid (bad schedule, colliding start configuration)."""
+
+
+@dataclass(frozen=True)
+class Refinement:
+    """Schedule of the certifier's grids.
+
+    Attributes
+    ----------
+    start_level : int
+        First level ℓ (box size c₀/2^ℓ, Δθ₀/2^ℓ of the coarse grid); 0 is the coarse grid.
+    floor_cell_mm, floor_dtheta_deg : float
+        No level finer than both floors is used (the floor is reported when undecided).
+    max_boxes : int
+        Boxes a single search may visit before the answer counts as undecided.
+    leak_reach : int
+        Boxes around a leak's path that are split with it (larger: fewer, costlier rounds).
+    max_rounds : int
+        Leak refinement rounds (search, split along the leaks, search again) before the
+        answer counts as undecided at the level reached; from the fifth round on, a round
+        splits up to 2^(round - 5) leaks (at most 64).
+    escape_chains : int
+        Chains of boxes tried for an exact escape once the leak runs through finest-level
+        boxes (a chain's boxes where no free configuration is found are left out of the
+        next one's search).
+    polish_levels, polish_boxes : int
+        A proven cage's component is then refined up to `polish_levels` more times while
+        it has fewer than `polish_boxes` boxes (more certainly-free volume, larger margins).
+    """
+
+    start_level: int = 0
+    floor_cell_mm: float = 0.1
+    floor_dtheta_deg: float = 0.25
+    max_boxes: int = 2_000_000
+    polish_levels: int = 2
+    polish_boxes: int = 200_000
+    leak_reach: int = 3
+    max_rounds: int = 16
+    escape_chains: int = 64
+
+    def __post_init__(self) -> None:
+        if int(self.start_level) != self.start_level or self.start_level < 0:
+            raise CertifyError(f"start_level must be an integer >= 0, got {self.start_level}")
+        for name in ("floor_cell_mm", "floor_dtheta_deg"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise CertifyError(f"{name} must be > 0, got {value}")
+        if self.max_boxes < 1000:
+            raise CertifyError(f"max_boxes must be >= 1000, got {self.max_boxes}")
+        for name in ("max_rounds", "escape_chains"):
+            value = getattr(self, name)
+            if int(value) != value or value < 1:
+                raise CertifyError(f"{name} must be an integer >= 1, got {value}")
+
+    def levels(self, grid: Grid) -> list[int]:
+        """Levels ℓ from start_level down to the last one not finer than both floors."""
+        last = self.start_level
+        while (
+            grid.cell_mm / 2 ** (last + 1) >= self.floor_cell_mm
+            and np.degrees(grid.dtheta_rad) / 2 ** (last + 1) >= self.floor_dtheta_deg
+        ):
+            last += 1
+        return list(range(self.start_level, last + 1))
+
+
+@dataclass(frozen=True, eq=False)
+class Level:
+    """The boxes of one refinement level.
+
+    Attributes
+    ----------
+    level : int
+    cell_mm : float
+        Box side c_ℓ (mm).
+    dtheta_rad : float
+        θ box Δθ_ℓ (rad).
+    ntheta : int
+        θ boxes in a turn.
+    extent_mm : float
+        Grid half-width L (box i starts at -L + i·c_ℓ).
+    theta0_rad : float
+        Start of θ box 0 (-Δθ₀/2).
+    """
+
+    level: int
+    cell_mm: float
+    dtheta_rad: float
+    ntheta: int
+    extent_mm: float
+    theta0_rad: float
+
+    @classmethod
+    def of(cls, grid: Grid, level: int) -> Level:
+        """Level ℓ of `grid`."""
+        n = 2**level
+        return cls(
+            level,
+            grid.cell_mm / n,
+            grid.dtheta_rad / n,
+            grid.ntheta * n,
+            grid.extent_mm,
+            -grid.dtheta_rad / 2,
+        )
+
+    @property
+    def box_volume_mm2_rad(self) -> float:
+        """c_ℓ²·Δθ_ℓ."""
+        return self.cell_mm**2 * self.dtheta_rad
+
+    def box_of(self, q: np.ndarray) -> tuple[int, int, int]:
+        """(t, i, j) of the box holding configuration q = (x_mm, y_mm, θ_rad)."""
+        i = int(np.floor((q[0] + self.extent_mm) / self.cell_mm))
+        j = int(np.floor((q[1] + self.extent_mm) / self.cell_mm))
+        t = int(np.floor((q[2] - self.theta0_rad) / self.dtheta_rad)) % self.ntheta
+        return t, i, j
+
+    def centres(self, t: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        """(N, 3) centre configurations of boxes (t, i, j)."""
+        return np.stack(
+            [
+                -self.extent_mm + (np.asarray(i) + 0.5) * self.cell_mm,
+                -self.extent_mm + (np.asarray(j) + 0.5) * self.cell_mm,
+                self.theta0_rad + (np.asarray(t) + 0.5) * self.dtheta_rad,
+            ],
+            axis=-1,
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Region:
+    """The proven cage's component: non-wall boxes of a mixed-resolution partition whose
+    closures meet (26-connected), none far.
+
+    Attributes
+    ----------
+    partition : Partition
+        The levels and cached statuses the boxes come from.
+    boxes : (B, 4) int64 ndarray
+        (level, t, i, j) of every box of the component.
+    free : (B,) bool ndarray
+        Certainly-free boxes among them.
+    """
+
+    partition: Partition
+    boxes: np.ndarray
+    free: np.ndarray
+
+    def classified_boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every box classified while proving the cage (any level, in the component or not).
+
+        Returns
+        -------
+        lo, hi : (N, 3) float64 ndarray
+            Box corners (x_mm, y_mm, θ_rad).
+        status : (N,) int64 ndarray
+            WALL, UNCERTAIN or FREE.
+        """
+        rows, status = self.partition.classified()
+        lo, hi = self.partition.extents(rows)
+        return lo, hi, status
+
+    @property
+    def volume_mm2_rad(self) -> float:
+        """Certified free volume: the certainly-free boxes' c²·Δθ summed."""
+        lv = self.boxes[self.free, 0]
+        part = self.partition
+        return float(np.sum(part.cell[lv] ** 2 * part.dth[lv]))
+
+
+@dataclass(frozen=True, eq=False)
+class Certificate:
+    """The certifier's answer for one candidate configuration.
+
+    Attributes
+    ----------
+    proof : str
+        CAGE, ESCAPE or UNDECIDED.
+    level : Level
+        Level where it was decided (the floor level when undecided).
+    region : Region or None
+        The enclosed component (CAGE only).
+    escape : EscapePath or None
+        The confirmed escape (ESCAPE only).
+    elapsed_ms : float
+    blocked_clearance_mm : float or None
+        UNDECIDED only, when every way out at the floor crosses boxes in which the exact
+        escape search found no free configuration: the largest clearance it found in them
+        (mm, ≤ 0). Near 0, the cage (if it is one) is closed by an overlap about that small,
+        beyond any practical floor.
+    """
+
+    proof: str
+    level: Level
+    region: Region | None
+    escape: EscapePath | None
+    elapsed_ms: float
+    blocked_clearance_mm: float | None = None
+
+    @property
+    def region_volume_mm2_rad(self) -> float:
+        """Certified region volume (0 unless CAGE)."""
+        return 0.0 if self.region is None else self.region.volume_mm2_rad
+
+    def to_json(self) -> dict:
+        """The fields `cagepipe cage --certify` adds to a verdict."""
+        out = {
+            "proof": self.proof,
+            "certified_resolution_mm": self.level.cell_mm,
+            "certified_resolution_deg": float(np.degrees(self.level.dtheta_rad)),
+            "certified_region_volume_mm2_rad": self.region_volume_mm2_rad,
+            "certify_ms": round(self.elapsed_ms, 3),
+        }
+        if self.escape is not None:
+            out["escape_gap_mm"] = self.escape.narrowest_gap_mm
+            out["escape_gap_at"] = [float(v) for v in self.escape.narrowest_at]
+        return out

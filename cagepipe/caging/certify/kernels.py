@@ -1,0 +1,330 @@
+"""The numba kernels over a mixed-resolution partition: box lookup and classification, the
+boxes touching a box, and the best-first search.
+
+Every kernel takes the partition as one structured argument (`PartitionArrays`); the kept
+search of `caging.certify.sweep` adds its own (`sweep_kernels.KeptSearch`).
+"""
+
+from __future__ import annotations
+
+import heapq
+from typing import NamedTuple
+
+import numba
+import numpy as np
+
+from cagepipe.caging.certify.field import DistanceField, box_status
+
+BLOCK = 8  # boxes are stored in blocks of 8 × 8 × 8 (t, i, j)
+
+
+class PartitionArrays(NamedTuple):
+    """The partition of one certification as the kernels see it (`partition.Partition`).
+
+    Attributes
+    ----------
+    field : DistanceField
+    offsets : (K, 2) float64 ndarray
+        Finger offsets (mm).
+    finger_radius_mm : float
+    rho : (L, K) float64 ndarray
+        Margin ρ_k of finger k over a box of level ℓ (mm).
+    cell, dth : (L,) float64 ndarray
+        Box side c_ℓ (mm) and θ box Δθ_ℓ (rad) of level ℓ.
+    nth : (L,) int64 ndarray
+        θ boxes in a turn at level ℓ.
+    extent_mm, theta0_rad : float
+        Box (t, i, j) of level ℓ starts at (-L + i·c_ℓ, -L + j·c_ℓ, θ₀ + t·Δθ_ℓ).
+    coarsest, finest : int
+        Levels the partition's boxes range over.
+    centre_x_mm, centre_y_mm : float
+        The polygon's centroid.
+    far_reach_mm : float
+        R_obj + reach + r_f: beyond it (plus a box) every configuration is free.
+    win : (L + 1, 6) int64 ndarray
+        Per level: (i0, blocks along i, j0, blocks along j, blocks along θ, offset in table).
+    table : (T,) int32 ndarray
+        Block number + 1 of every block of every level, 0 when not allocated.
+    status, split : (S,) int8 ndarray
+        Per stored box: WALL, UNCERTAIN, FREE or -1 (not yet classified); split flag.
+    stamp : (S,) int32 ndarray
+        Visit stamp of `search`.
+    visit : (S,) int32 ndarray
+        1 + the kept search's row of a box, -1 cut out for the round, 0 otherwise.
+    """
+
+    field: DistanceField
+    offsets: np.ndarray
+    finger_radius_mm: float
+    rho: np.ndarray
+    cell: np.ndarray
+    dth: np.ndarray
+    nth: np.ndarray
+    extent_mm: float
+    theta0_rad: float
+    coarsest: int
+    finest: int
+    centre_x_mm: float
+    centre_y_mm: float
+    far_reach_mm: float
+    win: np.ndarray
+    table: np.ndarray
+    status: np.ndarray
+    split: np.ndarray
+    stamp: np.ndarray
+    visit: np.ndarray
+
+
+@numba.njit(cache=True, inline="always")
+def slot(p, lv, t, i, j):
+    """Storage index of box (lv, t, i, j), -1 when its block is not allocated."""
+    win = p.win
+    ii = i - win[lv, 0]
+    jj = j - win[lv, 2]
+    if ii < 0 or jj < 0:
+        return np.int64(-1)
+    bi, bj = ii >> 3, jj >> 3
+    if bi >= win[lv, 1] or bj >= win[lv, 3]:
+        return np.int64(-1)
+    block = p.table[win[lv, 5] + ((t >> 3) * win[lv, 1] + bi) * win[lv, 3] + bj]
+    if block == 0:
+        return np.int64(-1)
+    return (np.int64(block) - 1) * 512 + ((t & 7) * 8 + (ii & 7)) * 8 + (jj & 7)
+
+
+@numba.njit(cache=True)
+def status_of(p, level, t, i, j):
+    """Status (WALL, UNCERTAIN, FREE) of box (t, i, j) of `level`, cached in its window."""
+    s = slot(p, level, t, i, j)
+    if s >= 0 and p.status[s] >= 0:
+        return np.int64(p.status[s])
+    x = -p.extent_mm + (i + 0.5) * p.cell[level]
+    y = -p.extent_mm + (j + 0.5) * p.cell[level]
+    th = p.theta0_rad + (t + 0.5) * p.dth[level]
+    st = np.int64(box_status(p.field, p.offsets, p.finger_radius_mm, p.rho[level], x, y, th))
+    if s >= 0:
+        p.status[s] = st
+    return st
+
+
+@numba.njit(cache=True)
+def final(p, lv, t, i, j):
+    """Status of box (lv, t, i, j), and whether it is a box of the partition's last level
+    along its line (not split further)."""
+    s = slot(p, lv, t, i, j)
+    st = status_of(p, lv, t, i, j)
+    if st != 1 or lv >= p.finest:
+        return st, True
+    return st, s < 0 or p.split[s] == 0
+
+
+@numba.njit(cache=True, inline="always")
+def _known(p, lv, t, i, j):
+    """(status, final) of box (lv, t, i, j) when already classified, else (-1, False)."""
+    s = slot(p, lv, t, i, j)
+    if s < 0 or p.status[s] < 0:
+        return np.int64(-1), False
+    st = np.int64(p.status[s])
+    return st, st != 1 or lv >= p.finest or p.split[s] == 0
+
+
+@numba.njit(cache=True, inline="always")
+def _holder(p, m, tn, inb, jn):
+    """(level, t, i, j) of the partition box at or above level m that holds box
+    (m, tn, inb, jn) (an ancestor when a coarser box is not split along its line)."""
+    start = m
+    for a in range(p.coarsest, m):
+        s = m - a
+        st, fin = _known(p, a, tn >> s, inb >> s, jn >> s)
+        if st < 0:
+            st, fin = final(p, a, tn >> s, inb >> s, jn >> s)
+        if fin:
+            start = a
+            break
+    s = m - start
+    return np.int64(start), tn >> s, inb >> s, jn >> s
+
+
+@numba.njit(cache=True)
+def search(p, seeds, connect26, cap, mark, weighted):
+    """Best-first (outermost first) search over the boxes of a mixed-resolution partition.
+
+    The partition starts from the boxes of level `coarsest`; an uncertain box flagged in
+    `split` (and whose level is below `finest`) is replaced by its 8 children, recursively.
+    connect26: boxes whose closures meet, over non-wall boxes; else boxes sharing a face
+    patch, over certainly-free ones. Seeds are (level, t, i, j) rows of partition boxes.
+    A box is visited when its `stamp` equals `mark` (boxes off the coarsest window are far).
+    `weighted`: boxes reached through fewer uncertain boxes first (then outermost first).
+    Returns (outcome, boxes (level, t, i, j, status), parent index per box, far box or -1).
+    """
+    need = 1 if connect26 else 2
+    cell, stamp = p.cell, p.stamp
+    rows = [(np.int64(0), np.int64(0), np.int64(0), np.int64(0), np.int64(0))]
+    parent = [np.int64(0)]
+    cost = [0.0]
+    heap = [(0.0, np.int64(0))]
+    stack = [(np.int64(0), np.int64(0), np.int64(0), np.int64(0))]
+    rows.pop()
+    parent.pop()
+    cost.pop()
+    heap.pop()
+    stack.pop()
+    for n in range(seeds.shape[0]):
+        lv, t, i, j = seeds[n, 0], seeds[n, 1], seeds[n, 2], seeds[n, 3]
+        s = slot(p, lv, t, i, j)
+        if s >= 0 and stamp[s] == mark:
+            continue
+        st = status_of(p, lv, t, i, j)
+        if st < need:
+            continue
+        if s >= 0:
+            stamp[s] = mark
+        rows.append((lv, t, i, j, st))
+        parent.append(np.int64(-1))
+        cost.append(1e4 if (weighted and st == 1) else 0.0)
+        x = -p.extent_mm + (i + 0.5) * cell[lv] - p.centre_x_mm
+        y = -p.extent_mm + (j + 0.5) * cell[lv] - p.centre_y_mm
+        heapq.heappush(heap, (cost[-1] - np.hypot(x, y), np.int64(len(rows) - 1)))
+    while len(heap) > 0:
+        key, idx = heapq.heappop(heap)
+        m, t, i, j, _ = rows[idx]
+        if cost[idx] - key >= p.far_reach_mm + cell[m]:
+            return 1, _pack(rows), _pack_parent(parent), idx
+        if len(rows) > cap:
+            return 2, _pack(rows), _pack_parent(parent), np.int64(-1)
+        for dt in range(-1, 2):
+            for di in range(-1, 2):
+                for dj in range(-1, 2):
+                    nz = (dt != 0) + (di != 0) + (dj != 0)
+                    if nz == 0 or (not connect26 and nz > 1):
+                        continue
+                    stack.append(_holder(p, m, (t + dt) % p.nth[m], i + di, j + dj))
+                    while len(stack) > 0:
+                        lb, tb, ib, jb = stack.pop()
+                        st, fin = _known(p, lb, tb, ib, jb)
+                        if st < 0:
+                            st, fin = final(p, lb, tb, ib, jb)
+                        if not fin:
+                            # split: its children that touch the current box
+                            for ca in range(2):
+                                if (dt == 1 and ca == 1) or (dt == -1 and ca == 0):
+                                    continue
+                                for cb in range(2):
+                                    if (di == 1 and cb == 1) or (di == -1 and cb == 0):
+                                        continue
+                                    for cc in range(2):
+                                        if (dj == 1 and cc == 1) or (dj == -1 and cc == 0):
+                                            continue
+                                        stack.append(
+                                            (lb + 1, 2 * tb + ca, 2 * ib + cb, 2 * jb + cc)
+                                        )
+                            continue
+                        if st < need:
+                            continue
+                        s = slot(p, lb, tb, ib, jb)
+                        if s >= 0:
+                            if stamp[s] == mark:
+                                continue
+                            stamp[s] = mark
+                        rows.append((lb, tb, ib, jb, st))
+                        parent.append(np.int64(idx))
+                        cost.append(cost[idx] + (1e4 if (weighted and st == 1) else 0.0))
+                        x = -p.extent_mm + (ib + 0.5) * cell[lb] - p.centre_x_mm
+                        y = -p.extent_mm + (jb + 0.5) * cell[lb] - p.centre_y_mm
+                        heapq.heappush(heap, (cost[-1] - np.hypot(x, y), np.int64(len(rows) - 1)))
+    return 0, _pack(rows), _pack_parent(parent), np.int64(-1)
+
+
+@numba.njit(cache=True)
+def _pack(rows):
+    """(N, 5) int64 array of the search's rows (level, t, i, j, status)."""
+    out = np.empty((len(rows), 5), dtype=np.int64)
+    for n in range(len(rows)):
+        r = rows[n]
+        out[n, 0], out[n, 1], out[n, 2], out[n, 3], out[n, 4] = r[0], r[1], r[2], r[3], r[4]
+    return out
+
+
+@numba.njit(cache=True)
+def _pack_parent(parent):
+    """(N,) int64 array of the search's parent indices."""
+    out = np.empty(len(parent), dtype=np.int64)
+    for n in range(len(parent)):
+        out[n] = parent[n]
+    return out
+
+
+@numba.njit(cache=True)
+def slots(p, boxes):
+    """Storage index of each box (level, t, i, j), -1 when its block is not allocated."""
+    out = np.empty(boxes.shape[0], dtype=np.int64)
+    for n in range(boxes.shape[0]):
+        out[n] = slot(p, boxes[n, 0], boxes[n, 1], boxes[n, 2], boxes[n, 3])
+    return out
+
+
+@numba.njit(cache=True)
+def mark_split(p, boxes):
+    """Flag boxes (level, t, i, j) as split when they and their children lie in their
+    levels' windows; returns how many were new."""
+    new = 0
+    for n in range(boxes.shape[0]):
+        lv, t, i, j = boxes[n, 0], boxes[n, 1], boxes[n, 2], boxes[n, 3]
+        s = slot(p, lv, t, i, j)
+        if s < 0 or slot(p, lv + 1, 2 * t, 2 * i, 2 * j) < 0:
+            continue
+        if slot(p, lv + 1, 2 * t + 1, 2 * i + 1, 2 * j + 1) < 0:
+            continue
+        if p.split[s] == 0:
+            p.split[s] = 1
+            new += 1
+    return new
+
+
+@numba.njit(cache=True)
+def room(coarsest, finest):
+    """Most partition boxes that can touch one box (its faces, edges and corners split down
+    to the finest level): the rows and heap entries one expansion may add."""
+    d = finest - coarsest
+    return 6 * 4**d + 12 * 2**d + 8
+
+
+@numba.njit(cache=True)
+def touching(p, m, t, i, j, out, stack):
+    """Write to `out` (rows level, t, i, j, status) the partition boxes whose closures meet
+    box (m, t, i, j) (26 directions; a neighbour may be coarser or finer), in the order
+    `search` visits them; returns how many (at most `room`). `stack`: (`room`, 4) scratch."""
+    count = 0
+    for dt in range(-1, 2):
+        for di in range(-1, 2):
+            for dj in range(-1, 2):
+                if dt == 0 and di == 0 and dj == 0:
+                    continue
+                start, ts, is_, js = _holder(p, m, (t + dt) % p.nth[m], i + di, j + dj)
+                stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = start, ts, is_, js
+                depth = 1
+                while depth > 0:
+                    depth -= 1
+                    lb, tb = stack[depth, 0], stack[depth, 1]
+                    ib, jb = stack[depth, 2], stack[depth, 3]
+                    st, fin = _known(p, lb, tb, ib, jb)
+                    if st < 0:
+                        st, fin = final(p, lb, tb, ib, jb)
+                    if fin:
+                        out[count, 0], out[count, 1], out[count, 2] = lb, tb, ib
+                        out[count, 3], out[count, 4] = jb, st
+                        count += 1
+                        continue
+                    for ca in range(2):
+                        if (dt == 1 and ca == 1) or (dt == -1 and ca == 0):
+                            continue
+                        for cb in range(2):
+                            if (di == 1 and cb == 1) or (di == -1 and cb == 0):
+                                continue
+                            for cc in range(2):
+                                if (dj == 1 and cc == 1) or (dj == -1 and cc == 0):
+                                    continue
+                                stack[depth, 0], stack[depth, 1] = lb + 1, 2 * tb + ca
+                                stack[depth, 2], stack[depth, 3] = 2 * ib + cb, 2 * jb + cc
+                                depth += 1
+    return count
