@@ -30,7 +30,8 @@ from cagepipe.geometry.formation import Hand
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.grasp.maps import hand_offline_map
 from cagepipe.grasp.plan import plan_grasp
-from cagepipe.sensing import mcap_io, perception
+from cagepipe.sensing.capture_reader import read_capture
+from cagepipe.sensing.perception import perceive
 from cagepipe.shapes import random_set
 
 
@@ -93,7 +94,7 @@ def main() -> None:
 
     wall, cpu = [], []
     for path in sorted(Path(__file__).parents[1].joinpath("recordings").glob("*.mcap")):
-        polygon = perception.perceive(mcap_io.read_capture(path)).polygon
+        polygon = perceive(read_capture(path)).polygon
         w0, c0 = time.perf_counter(), time.process_time()
         plan = plan_grasp(polygon, hand, grid=grid, certify=Refinement())
         wall.append((time.perf_counter() - w0) * 1e3)

@@ -22,8 +22,9 @@ from pathlib import Path
 import numpy as np
 
 from cagepipe.geometry.polygon import Polygon
-from cagepipe.sensing.mcap_io import read_capture
-from cagepipe.sensing.perception import perceive, polygon_error
+from cagepipe.sensing.capture_reader import read_capture
+from cagepipe.sensing.outline_accuracy import polygon_error
+from cagepipe.sensing.perception import perceive
 from cagepipe.sensing.sr4000 import NoiseModel, simulate_capture
 
 

@@ -19,7 +19,7 @@ from pathlib import Path
 from cagepipe.arm.replay import ReplaySettings, read_plan, replay
 from cagepipe.cli import main as cli
 from cagepipe.geometry.polygon import Polygon
-from cagepipe.sensing.mcap_io import read_capture
+from cagepipe.sensing.capture_reader import read_capture
 
 
 def outcome_text(physics: dict) -> str:

@@ -38,7 +38,8 @@ from cagepipe.caging.cspace import Grid
 from cagepipe.geometry.formation import Hand
 from cagepipe.grasp.maps import hand_offline_map
 from cagepipe.grasp.plan import PLANNED, Plan, plan_grasp
-from cagepipe.sensing import mcap_io, perception
+from cagepipe.sensing.capture_reader import read_capture
+from cagepipe.sensing.perception import perceive
 from cagepipe.shapes import random_set
 
 
@@ -113,7 +114,7 @@ def main() -> None:
     recordings = {}
     if args.recordings:
         for path in sorted(Path(__file__).parents[1].joinpath("recordings").glob("*.mcap")):
-            recordings[path.stem] = perception.perceive(mcap_io.read_capture(path)).polygon
+            recordings[path.stem] = perceive(read_capture(path)).polygon
     polygons = [*shapes.values(), *recordings.values()]
     plan_grasp(polygons[0], hand, grid=grid, width_step_mm=args.width_step, certify=certify,
                fine_squeeze=not args.coarse_squeeze)  # compile the kernels  # fmt: skip

@@ -22,8 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from cagepipe.geometry.polygon import Polygon
-from cagepipe.sensing.mcap_io import read_capture, write_capture
-from cagepipe.sensing.perception import perceive, polygon_error
+from cagepipe.sensing.capture_reader import read_capture
+from cagepipe.sensing.capture_writer import write_capture
+from cagepipe.sensing.outline_accuracy import polygon_error
+from cagepipe.sensing.perception import perceive
 from cagepipe.sensing.sr4000 import default_camera_pose, simulate_capture
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "scripts"))

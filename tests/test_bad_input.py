@@ -27,7 +27,8 @@ from mcap.writer import Writer
 from cagepipe import shapes
 from cagepipe.cli import main
 from cagepipe.geometry.polygon import Polygon
-from cagepipe.sensing import mcap_io, sr4000
+from cagepipe.sensing import sr4000
+from cagepipe.sensing.capture_writer import write_capture
 
 PLAN = Path(__file__).parent / "data" / "plans" / "shape_square.json"
 SQUARE = {"vertices": [[-20, -20], [20, -20], [20, 20], [-20, 20]]}
@@ -80,10 +81,10 @@ def inputs(tmp_path_factory) -> Path:
     capture = sr4000.simulate_capture(
         Polygon(np.array(SQUARE["vertices"])), (300, 0, 0), n_frames=2
     )
-    mcap_io.write_capture(d / "capture.mcap", capture)
+    write_capture(d / "capture.mcap", capture)
     empty = sr4000.simulate_capture(Polygon(np.array(SQUARE["vertices"])), (300, 0, 0),
                                     height_mm=1.0, n_frames=2)  # fmt: skip
-    mcap_io.write_capture(d / "empty_table.mcap", empty)
+    write_capture(d / "empty_table.mcap", empty)
     with open(d / "bad_schema.mcap", "wb") as f:
         w = Writer(f)
         w.start()

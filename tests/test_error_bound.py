@@ -4,8 +4,10 @@ import numpy as np
 import pytest
 
 from cagepipe.geometry.polygon import Polygon
-from cagepipe.sensing.error_bound import boundary_distances_mm, boundary_error_mm, error_bound
-from cagepipe.sensing.perception import PerceptionOptions, perceive
+from cagepipe.sensing.error_bound import error_bound
+from cagepipe.sensing.outline_accuracy import boundary_distances_mm, boundary_error_mm
+from cagepipe.sensing.perception import perceive
+from cagepipe.sensing.perception_options import PerceptionOptions
 from cagepipe.sensing.sr4000 import NoiseModel, simulate_capture
 from cagepipe.shapes import DEMO_OUTLINES, fit_circle
 

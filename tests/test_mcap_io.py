@@ -14,7 +14,10 @@ from rosbags.typesys import Stores, get_typestore
 
 from cagepipe.errors import CaptureError, InputFileError
 from cagepipe.sensing import rosbag1
-from cagepipe.sensing.mcap_io import Topics, calibration_yaml, read_capture, write_capture
+from cagepipe.sensing.calibration_file import calibration_yaml
+from cagepipe.sensing.capture_messages import Topics
+from cagepipe.sensing.capture_reader import read_capture
+from cagepipe.sensing.capture_writer import write_capture
 from cagepipe.sensing.sr4000 import simulate_capture
 
 BOX = np.array([[-30.0, -20.0], [30.0, -20.0], [30.0, 20.0], [-30.0, 20.0]])

@@ -16,7 +16,7 @@ from cagepipe.errors import ConfigError
 from cagepipe.grasp.options import PlanOptions
 from cagepipe.options import GridOptions, config_defaults, from_section
 from cagepipe.robustness import RobustnessOptions
-from cagepipe.sensing.perception import PerceptionOptions
+from cagepipe.sensing.perception_options import PerceptionOptions
 from cagepipe.shapes import ShapesOptions
 from cagepipe.study.options import StudyOptions
 

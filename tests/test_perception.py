@@ -14,8 +14,11 @@ from cagepipe.cli import main
 from cagepipe.errors import CaptureError
 from cagepipe.files import read_json
 from cagepipe.geometry.polygon import Polygon, polygon_from_json
-from cagepipe.sensing.mcap_io import write_capture
-from cagepipe.sensing.perception import PerceptionOptions, fit_plane, perceive, polygon_error
+from cagepipe.sensing.capture_writer import write_capture
+from cagepipe.sensing.outline_accuracy import polygon_error
+from cagepipe.sensing.perception import perceive
+from cagepipe.sensing.perception_options import PerceptionOptions
+from cagepipe.sensing.plane import fit_plane
 from cagepipe.sensing.sr4000 import Frame, simulate_capture
 
 BOX = np.array([[-30.0, -20.0], [30.0, -20.0], [30.0, 20.0], [-30.0, 20.0]])

@@ -99,7 +99,7 @@ def test_bad_simulation_requests_are_refused(kwargs, match):
 
 def test_cli_simulate_writes_a_capture_with_its_truth(tmp_path):
     from cagepipe.cli import main
-    from cagepipe.sensing.mcap_io import read_capture
+    from cagepipe.sensing.capture_reader import read_capture
 
     polygon = tmp_path / "tri.json"
     polygon.write_text('{"vertices": [[-30, -25], [35, -20], [0, 30]]}')

@@ -6,7 +6,7 @@ import argparse
 
 from cagepipe.cli.args import triple_float
 from cagepipe.geometry.polygon import read_polygon
-from cagepipe.sensing import mcap_io, sr4000
+from cagepipe.sensing import capture_writer, sr4000
 
 
 def run_capture(args: argparse.Namespace) -> int:
@@ -25,7 +25,7 @@ def run_capture(args: argparse.Namespace) -> int:
         rate_hz=args.rate,
         name=args.name or args.out.rsplit("/", 1)[-1].removesuffix(".mcap"),
     )
-    mcap_io.write_capture(
+    capture_writer.write_capture(
         args.out,
         capture,
         encoding=args.encoding,
@@ -79,7 +79,7 @@ def _add_capture(sub: argparse._SubParsersAction) -> None:
     )
     sim.add_argument(
         "--encoding",
-        choices=mcap_io.ENCODINGS,
+        choices=capture_writer.ENCODINGS,
         default="ros2",
         help="message encoding (default ros2)",
     )

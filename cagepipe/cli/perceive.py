@@ -9,16 +9,19 @@ from cagepipe import viz
 from cagepipe.cli.args import add_options_argument
 from cagepipe.errors import CaptureError
 from cagepipe.options import from_section, section_from_json
-from cagepipe.sensing import mcap_io, perception
+from cagepipe.sensing.capture_messages import Topics
+from cagepipe.sensing.capture_reader import read_capture
+from cagepipe.sensing.perception import perceive
+from cagepipe.sensing.perception_options import PerceptionOptions
 from cagepipe.sensing.polygon_file import write_polygon_file
 
 
 def run_perceive(args: argparse.Namespace) -> int:
     """`cagepipe perceive`: the target polygon of a capture, in the arm base frame."""
-    topics = mcap_io.Topics(pointcloud=args.topic) if args.topic else mcap_io.Topics()
-    capture = mcap_io.read_capture(args.capture, topics=topics, calibration=args.calibration)
+    topics = Topics(pointcloud=args.topic) if args.topic else Topics()
+    capture = read_capture(args.capture, topics=topics, calibration=args.calibration)
     options = from_section(
-        perception.PerceptionOptions,
+        PerceptionOptions,
         section_from_json(args.options, name="capture"),
         name="capture",
         target=args.target,
@@ -26,7 +29,7 @@ def run_perceive(args: argparse.Namespace) -> int:
         max_diameter_mm=args.max_diameter,
         plate_z_mm=args.plate_z,
     )
-    result = perception.perceive(capture, options=options)
+    result = perceive(capture, options=options)
     if args.rerun:
         with viz.recording(args.rerun, capture.name, viz.capture_blueprint()) as rec:
             viz.log_camera(rec, capture.camera, capture.T_base_camera)
@@ -63,7 +66,7 @@ def _add_perceive(sub: argparse._SubParsersAction) -> None:
         "--topic",
         default=None,
         metavar="T",
-        help=f"point-cloud topic (default {mcap_io.Topics().pointcloud})",
+        help=f"point-cloud topic (default {Topics().pointcloud})",
     )
     p.add_argument(
         "--calibration",
@@ -71,7 +74,7 @@ def _add_perceive(sub: argparse._SubParsersAction) -> None:
         metavar="FILE",
         help="camera extrinsics (YAML) instead of the capture's /tf_static",
     )
-    d = perception.PerceptionOptions()
+    d = PerceptionOptions()
     add_options_argument(p)
     p.add_argument(
         "--target",

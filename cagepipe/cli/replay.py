@@ -19,7 +19,7 @@ from cagepipe.files import current_output_set
 from cagepipe.geometry.polygon import Polygon, read_polygon
 from cagepipe.grasp.plan_file import read_plan
 from cagepipe.options import from_section, section_from_json
-from cagepipe.sensing.mcap_io import read_capture
+from cagepipe.sensing.capture_reader import read_capture
 
 
 def physics_pairs(text: str) -> dict[str, str]:

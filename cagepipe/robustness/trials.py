@@ -67,8 +67,9 @@ from cagepipe.robustness.scoring import (
     true_maps,
 )
 from cagepipe.robustness.wide import widest_opening
-from cagepipe.sensing.error_bound import boundary_error_mm
-from cagepipe.sensing.perception import PerceivedPolygon, PerceptionOptions, perceive, polygon_error
+from cagepipe.sensing.outline_accuracy import boundary_error_mm, polygon_error
+from cagepipe.sensing.perception import PerceivedPolygon, perceive
+from cagepipe.sensing.perception_options import PerceptionOptions
 from cagepipe.sensing.sr4000 import NoiseModel, simulate_capture
 
 TABLE_XY_MM = (300.0, 0.0)

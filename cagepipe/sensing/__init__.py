@@ -1,1 +1,1 @@
-"""SR4000 depth sensing: camera model and simulator, MCAP I/O, perception."""
+"""SR4000 depth sensing: camera model and simulator, capture files, perception."""

@@ -21,16 +21,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import shapely
 
-from cagepipe.errors import PolygonError
 from cagepipe.geometry.polygon import Polygon
+from cagepipe.sensing.outline_accuracy import boundary_distances_mm
 
 SPREAD_FACTOR = 3.0
 """Multiple of the fused boundary's standard error in the bound."""
-
-SAMPLE_MM = 0.5
-"""Spacing of the boundary points the residuals are measured at."""
 
 
 @dataclass(frozen=True)
@@ -71,18 +67,6 @@ class ErrorBound:
         }
 
 
-def boundary_distances_mm(polygon: Polygon, reference: Polygon) -> np.ndarray:
-    """Distances (mm) of points every SAMPLE_MM along `polygon`'s boundary to `reference`'s."""
-    pts = shapely.get_coordinates(shapely.segmentize(polygon.geometry.boundary, SAMPLE_MM))
-    return shapely.distance(reference.geometry.boundary, shapely.points(pts))
-
-
-def boundary_error_mm(perceived: Polygon, truth: Polygon, *, percentile: float = 95.0) -> float:
-    """The `percentile` of the distances of the perceived boundary to the true one (mm): what
-    `ErrorBound.bound_mm` estimates."""
-    return float(np.percentile(boundary_distances_mm(perceived, truth), percentile))
-
-
 def error_bound(
     fused: Polygon,
     frame_outlines: Sequence[Polygon],
@@ -98,21 +82,3 @@ def error_bound(
     sigma = rms / np.sqrt(len(frame_outlines) - 1)
     bound = simplification_mm + cell_mm + SPREAD_FACTOR * sigma
     return ErrorBound(bound, rms, sigma, len(frame_outlines), simplification_mm, cell_mm)
-
-
-def frame_outlines(capture, used, options) -> list[Polygon]:
-    """Each usable frame's own outline (`perception.fuse_top_view` of that frame alone);
-    frames without one are left out."""
-    from cagepipe.sensing.perception import fuse_top_view, trace_outline
-
-    out = []
-    for frame in used:
-        view = fuse_top_view(capture, [frame], options)
-        if view is None:
-            continue
-        _, vertices = trace_outline(view, options)
-        try:
-            out.append(Polygon(vertices))
-        except PolygonError:
-            continue
-    return out

@@ -1,4 +1,4 @@
-"""The perceived polygon file (`results/polygons/{capture}.json`): its writer and its reader.
+"""The perceived polygon file (`results/polygons/{capture}.json`): its writer and its check.
 
 Both check the ``polygon`` contract (`cagepipe/schemas/polygon.schema.yaml`). Vertices in mm:
 `vertices` in the object frame, `vertices_base_mm` in the arm base (table) frame.
@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cagepipe import schemas
-from cagepipe.files import read_json, write_json
+from cagepipe.files import write_json
 
 
 def is_perceived_polygon(obj: object) -> bool:
@@ -25,8 +25,3 @@ def write_polygon_file(path: str | Path, content: dict) -> None:
 def check_polygon_file(obj: object, *, source: str) -> dict:
     """`obj` when it is a valid perceived polygon; else InputFileError naming `source`."""
     return schemas.check(obj, "polygon", source=source)
-
-
-def read_polygon_file(path: str | Path) -> dict:
-    """Read and check a perceived polygon file."""
-    return check_polygon_file(read_json(path), source=str(path))

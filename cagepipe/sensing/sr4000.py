@@ -3,7 +3,8 @@
 A capture is what the ROS `swissranger_camera` driver records while the camera looks down at
 the plate: organised 176 × 144 point clouds (x, y, z, intensity, confidence; NaN where the
 confidence is low), the intrinsics and the camera-to-arm-base transform. Inside the project a
-capture holds millimetres; `cagepipe.mcap_io` converts to metres at the file boundary.
+capture holds millimetres; `capture_writer` and `capture_reader` convert to metres at the
+file boundary.
 
 Frames: the camera frame is the optical frame (x right, y down, z along the view); the base
 frame is the arm base = table frame (z up, plate at z = 0). `T_base_camera` maps camera

@@ -17,7 +17,8 @@ from cagepipe.geometry.polygon import Polygon
 from cagepipe.grasp.certified import certified_candidates
 from cagepipe.grasp.maps import map_hand
 from cagepipe.grasp.plan import PLANNED, REJECTED, check_plan, plan_grasp
-from cagepipe.sensing import mcap_io, perception
+from cagepipe.sensing.capture_reader import read_capture
+from cagepipe.sensing.perception import perceive
 from tests.escape import collision_free, find_escape
 
 HAND = Hand()
@@ -149,7 +150,7 @@ def recorded_plans():
     """The nine committed recordings, perceived and planned with certification, once."""
     plans = {}
     for path in RECORDINGS:
-        seen = perception.perceive(mcap_io.read_capture(path))
+        seen = perceive(read_capture(path))
         plans[path.stem] = plan_grasp(seen.polygon, HAND, grid=Grid(), certify=Refinement())
     return plans
 

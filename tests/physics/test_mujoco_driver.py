@@ -16,7 +16,7 @@ from cagepipe.errors import PhysicsError
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.physics.outcome import LANDED
 from cagepipe.physics.pick import PhysicsSettings
-from cagepipe.sensing.mcap_io import read_capture
+from cagepipe.sensing.capture_reader import read_capture
 
 PLAN = "tests/data/plans/shape_square.json"  # a 40 mm square, planned with the 8:3 hand
 
