@@ -45,8 +45,10 @@ def import_graph() -> dict[str, set[str]]:
             if isinstance(node, ast.Import):
                 targets |= {a.name for a in node.names}
             elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                targets.add(node.module)
-                targets |= {f"{node.module}.{a.name}" for a in node.names}
+                names = {f"{node.module}.{a.name}" for a in node.names}
+                if not names <= modules.keys():  # `from pkg import submodule` skips pkg
+                    targets.add(node.module)
+                targets |= names
         graph[name] = {t for t in targets if t in modules and t != name}
     return graph
 
