@@ -47,3 +47,9 @@ class PhysicsError(CagepipeError):
 
 class ResourceLimitError(CagepipeError):
     """A request would need more memory than the budget (a grid, a sweep, a raster, a rate)."""
+
+
+def one_line(message: object) -> str:
+    """`message` (text or an exception) on one line: its lines stripped and joined by '; '
+    (parsers such as YAML's give a problem and its place on several)."""
+    return "; ".join(line.strip() for line in str(message).splitlines() if line.strip())

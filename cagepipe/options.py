@@ -11,6 +11,7 @@ setting are listed in ``WORKFLOW_KEYS`` and passed over. This module also holds 
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import json
 import math
@@ -104,6 +105,25 @@ def require(ok: bool, key: str, value: object, valid: str) -> None:
     """ConfigError naming `key`, its `value` and the `valid` range unless `ok`."""
     if not ok:
         raise ConfigError(f"{key} = {value!r} is out of range; valid: {valid}")
+
+
+SEED_MAX = 2**32 - 1
+"""Largest seed numpy's generators take (seeds are 0..2³² − 1)."""
+
+
+def require_seed(value: int, key: str) -> None:
+    """ConfigError naming `key` unless `value` is a seed numpy takes (0..2³² − 1)."""
+    require(0 <= value <= SEED_MAX, key, value, f"an integer 0..{SEED_MAX}")
+
+
+def require_distinct(values: tuple, key: str) -> None:
+    """ConfigError naming `key` and the repeated value when a list holds one twice (its
+    entries would give results of the same id)."""
+    repeated = [v for v, n in collections.Counter(values).items() if n > 1]
+    if repeated:
+        raise ConfigError(
+            f"{key} = {list(values)!r} repeats {repeated[0]!r}; valid: distinct values"
+        )
 
 
 def _config_key(cls: type, field: str) -> str:

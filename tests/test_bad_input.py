@@ -215,11 +215,11 @@ CASES = {
     "cspace-out-is-folder": ("cspace --polygon {i}/square.json --out {o}", "is a folder"),
     "capture-height-nan": (
         "capture simulate --polygon {i}/square.json --out {o}/c.mcap --height nan",
-        "height_mm = nan",
+        "--height: nan is out of range; valid: a finite number > 0 mm",
     ),
     "capture-frames-zero": (
         "capture simulate --polygon {i}/square.json --out {o}/c.mcap --frames 0",
-        "n_frames",
+        r"--frames: 0 is out of range; valid: an integer 1\.\.1000000000",
     ),
     "perceive-target-negative": (
         "perceive --capture {i}/capture.mcap --out {o}/p.json --target=-1",
@@ -238,7 +238,10 @@ CASES = {
         "grasp_height_mm = -50",
     ),
     "replay-velocity-nan": ("replay --plan {plan} --driver sim --out {o} --velocity-scale nan", ""),
-    "shapes-random-none": ("shapes random --group a --n 0 --seed 1 --out {o}/s.parquet", ">= 1"),
+    "shapes-random-none": (
+        "shapes random --group a --n 0 --seed 1 --out {o}/s.parquet",
+        r"random_shapes = 0 is out of range; valid: 1\.\.1000000",
+    ),
     "shapes-random-diameter-nan": (
         "shapes random --group a --n 3 --seed 1 --diameter nan --out {o}/s.parquet",
         "diameter_mm: expected a finite number",

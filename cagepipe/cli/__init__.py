@@ -13,8 +13,9 @@ import argparse
 import importlib
 import signal
 import sys
+import typing
 
-from cagepipe.errors import CagepipeError
+from cagepipe.errors import CagepipeError, one_line
 from cagepipe.files import output_set
 
 EXIT_BAD_INPUT = 2
@@ -23,6 +24,17 @@ EXIT_SIGNAL_BASE = 128
 
 class Terminated(BaseException):
     """Raised in the main thread when the process receives SIGTERM."""
+
+
+class UsageError(CagepipeError):
+    """A command line argparse refuses (unknown flag, missing or unparsable value)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is the one error line (`UsageError`), not usage + exit."""
+
+    def error(self, message: str) -> typing.NoReturn:
+        raise UsageError(message)
 
 
 def _raise_terminated(signum: int, frame: object) -> None:
@@ -45,7 +57,7 @@ VERBS = {
 
 def build_parser(verbs: list[str] | None = None) -> argparse.ArgumentParser:
     """The `cagepipe` parser with the given verbs fully defined (default: all of them)."""
-    parser = argparse.ArgumentParser(prog="cagepipe", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="cagepipe", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="verb", required=True, metavar="VERB")
     for verb, (module, adder, text) in VERBS.items():
         if verbs is None or verb in verbs:
@@ -72,7 +84,9 @@ def _run(argv: list[str]) -> int:
             args = build_parser([verb] if verb in VERBS else None).parse_args(argv)
             with output_set():
                 return args.handler(args)
-        except ImportError as exc:  # a signal during a C extension's init arrives as this
+        except (ImportError, SystemError) as exc:
+            # a signal inside a C extension's init, or inside a compiled kernel (numba,
+            # MuJoCo, OpenCV) that returned with the handler's exception set, arrives as these
             raise _signal_in(exc) or exc from None
     except (CagepipeError, UnicodeDecodeError, OverflowError) as exc:
         return _fail(verb, str(exc))
@@ -101,5 +115,5 @@ def _signal_in(exc: BaseException) -> BaseException | None:
 
 
 def _fail(verb: str, message: str) -> int:
-    print(f"cagepipe {verb}: error: {message}", file=sys.stderr)
+    print(f"cagepipe {verb}: error: {one_line(message)}", file=sys.stderr)
     return EXIT_BAD_INPUT

@@ -3,9 +3,64 @@
 from __future__ import annotations
 
 import argparse
+import math
+from collections.abc import Callable
 
 from cagepipe.grasp.options import PlanOptions
-from cagepipe.options import GridOptions, from_section, section_from_json
+from cagepipe.options import SEED_MAX, GridOptions, from_section, section_from_json
+
+
+def number(
+    lo: float | None = None,
+    hi: float | None = None,
+    *,
+    integral: bool = False,
+    lo_open: bool = False,
+    unit: str = "",
+) -> Callable[[str], float]:
+    """An argparse type: a finite number (an integer if `integral`) in [lo, hi] (lo excluded
+    if `lo_open`); a value outside is a usage error naming the flag and the range."""
+    if lo is not None and hi is not None and not lo_open:
+        bounds = f"{lo:g}..{hi:.0f}" if integral else f"{lo:g}..{hi:g}"
+    else:
+        parts = [] if lo is None else [f"{'>' if lo_open else '>='} {lo:g}"]
+        bounds = " and ".join(parts + ([] if hi is None else [f"<= {hi:g}"]))
+    valid = f"{'an integer' if integral else 'a finite number'} {bounds} {unit}".strip()
+
+    def parse(text: str) -> float:
+        try:
+            value = int(text) if integral else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {valid}") from None
+        ok = math.isfinite(value)
+        ok = ok and (lo is None or (value > lo if lo_open else value >= lo))
+        ok = ok and (hi is None or value <= hi)
+        if not ok:
+            raise argparse.ArgumentTypeError(f"{text} is out of range; valid: {valid}")
+        return value
+
+    return parse
+
+
+seed = number(0, SEED_MAX, integral=True)
+"""An argparse type: a seed, 0..2³² − 1."""
+
+COUNT_MAX = 10**9
+"""Largest count a flag takes (shapes, samples, chunks, frames): beyond it, a typo."""
+
+COUNT = number(0, COUNT_MAX, integral=True)
+"""An argparse type: a count or index, 0..10⁹."""
+
+POSITIVE = number(1, COUNT_MAX, integral=True)
+"""An argparse type: a count of at least one, 1..10⁹."""
+
+
+def positive_pair(text: str) -> tuple[float, float]:
+    """'A,B' of two finite numbers > 0 (a formation's w and h, mm)."""
+    a, b = pair(text)
+    if not (math.isfinite(a) and math.isfinite(b) and a > 0 and b > 0):
+        raise argparse.ArgumentTypeError(f"{text} is out of range; valid: two finite lengths > 0")
+    return a, b
 
 
 def pair(text: str) -> tuple[float, float]:
@@ -92,6 +147,8 @@ def triple_float(text: str) -> tuple[float, float, float]:
         a, b, c = (float(v) for v in text.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected 'X,Y,THETA', got {text!r}") from None
+    if not all(math.isfinite(v) for v in (a, b, c)):
+        raise argparse.ArgumentTypeError(f"{text} is out of range; valid: three finite numbers")
     return a, b, c
 
 

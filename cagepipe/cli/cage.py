@@ -12,28 +12,50 @@ from cagepipe.caging.regions import cage_test
 from cagepipe.cli.args import (
     add_grid_arguments,
     grid_options,
-    pair,
+    number,
+    positive_pair,
 )
 from cagepipe.errors import CagepipeError, InputFileError
 from cagepipe.geometry.formation import rectangle
 from cagepipe.geometry.polygon import polygon_from_json, read_polygon
 
+MAX_LINE_BYTES = 4 * 2**20
+"""Longest line of a `--polygons` batch (4 MiB: a polygon of `MAX_VERTICES` vertices at full
+float precision is about 1 MiB); a longer line is an error record, read past in bounded memory."""
+
 
 def _iter_polygon_lines(path: str) -> Iterator[tuple[object, dict | None, str | None]]:
     """(id, decoded object or None, error or None) for each non-blank line of a JSONL file.
 
-    A line that is not UTF-8 or not JSON is an error record for that line; the batch goes on.
+    A line that is not UTF-8, not JSON or longer than `MAX_LINE_BYTES` is an error record for
+    that line; the batch goes on.
     """
     try:
         handle = open(path, "rb")  # noqa: SIM115 - streamed line by line below
     except OSError as exc:
         raise InputFileError(f"{path}: cannot read ({exc.strerror})") from None
     with handle:
-        for number, raw in enumerate(handle, start=1):
+        line_no = 0
+        while raw := handle.readline(MAX_LINE_BYTES + 1):
+            line_no += 1
+            where = f"line {line_no}"
+            if len(raw) > MAX_LINE_BYTES:
+                size = len(raw)
+                while not raw.endswith(b"\n") and (raw := handle.readline(MAX_LINE_BYTES)):
+                    size += len(raw)
+                yield (
+                    where,
+                    None,
+                    (
+                        f"{path}:{line_no}: line of {size} bytes is longer than the limit of "
+                        f"{MAX_LINE_BYTES} bytes"
+                    ),
+                )
+                continue
             try:
                 line = raw.decode("utf-8")
             except UnicodeDecodeError as exc:
-                yield f"line {number}", None, f"{path}:{number}: not UTF-8 text (byte {exc.start})"
+                yield where, None, f"{path}:{line_no}: not UTF-8 text (byte {exc.start})"
                 continue
             if not line.strip():
                 continue
@@ -41,11 +63,11 @@ def _iter_polygon_lines(path: str) -> Iterator[tuple[object, dict | None, str | 
                 obj = json.loads(line)
             except (json.JSONDecodeError, RecursionError) as exc:
                 msg = getattr(exc, "msg", "nested too deeply")
-                yield f"line {number}", None, f"{path}:{number}: not valid JSON ({msg})"
+                yield where, None, f"{path}:{line_no}: not valid JSON ({msg})"
                 continue
-            ident = obj.get("id", f"line {number}") if isinstance(obj, dict) else f"line {number}"
+            ident = obj.get("id", where) if isinstance(obj, dict) else where
             if not isinstance(ident, str | int) or isinstance(ident, bool):
-                ident = f"line {number}"
+                ident = where
             yield ident, obj, None
 
 
@@ -95,14 +117,14 @@ def _add_cage(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--formation",
-        type=pair,
+        type=positive_pair,
         required=True,
         metavar="W,H",
         help="inter-finger distances w (x) and h (y) in mm",
     )
     p.add_argument(
         "--finger-radius",
-        type=float,
+        type=number(0, unit="mm"),
         default=0.0,
         metavar="R",
         help="finger radius r_f in mm (default 0: point fingers)",

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import argparse
 
-from cagepipe.cli.args import triple_float
+from cagepipe.cli.args import POSITIVE, number, seed, triple_float
 from cagepipe.geometry.polygon import read_polygon
 from cagepipe.sensing import mcap_io, sr4000
+
+MM = number(0, lo_open=True, unit="mm")
 
 
 def run_capture(args: argparse.Namespace) -> int:
@@ -50,11 +52,11 @@ def _add_capture(sub: argparse._SubParsersAction) -> None:
         help="placement on the table: mm, mm, rad (default 300,0,0)",
     )
     sim.add_argument(
-        "--height", type=float, default=30.0, metavar="MM", help="extrusion height (default 30)"
+        "--height", type=MM, default=30.0, metavar="MM", help="extrusion height (default 30)"
     )
     sim.add_argument(
         "--camera-height",
-        type=float,
+        type=MM,
         default=800.0,
         metavar="MM",
         help="camera height above the plate (default 800)",
@@ -66,14 +68,18 @@ def _add_capture(sub: argparse._SubParsersAction) -> None:
         metavar="X,Y,Z",
         help="point the camera looks at, table frame mm (default: the object's x, y on the plate)",
     )
-    sim.add_argument("--frames", type=int, default=3, help="number of frames (default 3)")
+    sim.add_argument("--frames", type=POSITIVE, default=3, help="number of frames (default 3)")
     sim.add_argument(
-        "--rate", type=float, default=20.0, metavar="HZ", help="frame rate (default 20)"
+        "--rate",
+        type=number(0, lo_open=True, unit="Hz"),
+        default=20.0,
+        metavar="HZ",
+        help="frame rate (default 20)",
     )
-    sim.add_argument("--seed", type=int, default=0, help="seed (default 0)")
+    sim.add_argument("--seed", type=seed, default=0, help="seed (default 0)")
     sim.add_argument(
         "--noise-scale",
-        type=float,
+        type=number(0),
         default=1.0,
         help="multiplies the SR4000 error sizes (default 1)",
     )
@@ -91,7 +97,7 @@ def _add_capture(sub: argparse._SubParsersAction) -> None:
     )
     sim.add_argument(
         "--zstd-level",
-        type=int,
+        type=number(1, 22, integral=True),
         default=None,
         metavar="N",
         help="zstd level of the MCAP chunks, 1..22 (default: the mcap library's, 3)",

@@ -16,7 +16,12 @@ from cagepipe.sensing.polygon_file import write_polygon_file
 def run_perceive(args: argparse.Namespace) -> int:
     """`cagepipe perceive`: the target polygon of a capture, in the arm base frame."""
     topics = mcap_io.Topics(pointcloud=args.topic) if args.topic else mcap_io.Topics()
-    capture = mcap_io.read_capture(args.capture, topics=topics, calibration=args.calibration)
+    capture = mcap_io.read_capture(
+        args.capture,
+        topics=topics,
+        calibration=args.calibration,
+        cloud_topic_required=args.topic is not None,
+    )
     options = from_section(
         perception.PerceptionOptions,
         section_from_json(args.options, name="capture"),

@@ -7,7 +7,7 @@ import json
 import time
 
 from cagepipe import robustness
-from cagepipe.cli.args import add_options_argument, numbers, pair
+from cagepipe.cli.args import COUNT_MAX, add_options_argument, number, numbers, pair, seed
 from cagepipe.options import from_section, section_from_json
 from cagepipe.shapes.shape import DIAMETER_MM
 
@@ -102,7 +102,7 @@ def _add_robustness(sub: argparse._SubParsersAction) -> None:
         metavar="N",
         help=f"per group a, b, c ({d.random_per_group})",
     )
-    obj.add_argument("--random-seed", type=int, default=None, metavar="S")
+    obj.add_argument("--random-seed", type=seed, default=None, metavar="S")
     obj.add_argument(
         "--mpeg7",
         dest="mpeg7_shapes",
@@ -112,10 +112,10 @@ def _add_robustness(sub: argparse._SubParsersAction) -> None:
         help=f"one per class ({d.mpeg7_shapes})",
     )
     obj.add_argument("--mpeg7-dir", default=None, metavar="D", help="folder of the MPEG-7 GIFs")
-    obj.add_argument("--mpeg7-seed", type=int, default=None, metavar="S")
+    obj.add_argument("--mpeg7-seed", type=seed, default=None, metavar="S")
     obj.add_argument(
         "--diameter",
-        type=float,
+        type=number(0, lo_open=True, unit="mm"),
         default=DIAMETER_MM,
         metavar="MM",
         help=f"shapes' circle ({DIAMETER_MM:g})",
@@ -209,7 +209,7 @@ def _add_robustness(sub: argparse._SubParsersAction) -> None:
             "DEG,MM",
             "antipodal closing-line search",
         ),
-        ("--seed", "seed", int, d.seed, "S", "seed of poses, control errors and captures"),
+        ("--seed", "seed", seed, d.seed, "S", "seed of poses, control errors and captures"),
         (
             "--max-failure-logs",
             "max_failure_logs",
@@ -245,6 +245,10 @@ def _add_robustness(sub: argparse._SubParsersAction) -> None:
     summ.add_argument("--trials", nargs="+", required=True, metavar="TRIALS.parquet")
     summ.add_argument("--out-dir", required=True, metavar="DIR")
     summ.add_argument(
-        "--n-boot", type=int, default=2000, metavar="N", help="bootstrap resamples (2000)"
+        "--n-boot",
+        type=number(100, COUNT_MAX, integral=True),
+        default=2000,
+        metavar="N",
+        help="bootstrap resamples (2000)",
     )
     p.set_defaults(handler=run_robustness)

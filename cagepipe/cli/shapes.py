@@ -8,7 +8,7 @@ import sys
 import warnings
 
 from cagepipe import shapes, viz
-from cagepipe.cli.args import add_options_argument
+from cagepipe.cli.args import add_options_argument, seed
 from cagepipe.options import from_section, section_from_json
 from cagepipe.shapes.options import ShapesOptions
 
@@ -79,7 +79,7 @@ def _add_shapes(sub: argparse._SubParsersAction) -> None:
         "--n", type=int, default=None, help=f"number of shapes (default {d.random_shapes})"
     )
     rnd.add_argument(
-        "--seed", type=int, default=None, help="seed (default: shapes.random_seeds of the group)"
+        "--seed", type=seed, default=None, help="seed (default: shapes.random_seeds of the group)"
     )
     mp7 = kinds.add_parser("mpeg7", help="MPEG-7 CE-Shape-1 silhouettes as polygons")
     mp7.add_argument("--dir", required=True, metavar="D", help="folder of the 1400 GIFs")
@@ -88,7 +88,7 @@ def _add_shapes(sub: argparse._SubParsersAction) -> None:
         "--n", type=int, default=None, help=f"class-stratified sample size ({d.mpeg7_shapes})"
     )
     mp7.add_argument(
-        "--seed", type=int, default=None, help=f"seed of the sample (default {d.mpeg7_seed})"
+        "--seed", type=seed, default=None, help=f"seed of the sample (default {d.mpeg7_seed})"
     )
     mp7.add_argument(
         "--tolerance",

@@ -9,7 +9,16 @@ from collections.abc import Callable
 from dataclasses import replace
 
 from cagepipe import shapes, study
-from cagepipe.cli.args import add_grid_arguments, add_options_argument, grid_options, numbers
+from cagepipe.cli.args import (
+    COUNT,
+    POSITIVE,
+    add_grid_arguments,
+    add_options_argument,
+    grid_options,
+    number,
+    numbers,
+    seed,
+)
 from cagepipe.errors import FormationError
 from cagepipe.options import from_section, section_from_json
 from cagepipe.study.options import DESIGNS, StudyOptions
@@ -260,7 +269,7 @@ def _add_study(sub: argparse._SubParsersAction) -> None:
     )
     form.add_argument(
         "--diameter",
-        type=float,
+        type=number(0, lo_open=True, unit="mm"),
         default=None,
         metavar="D",
         help=f"background circle in mm (default {shapes.DIAMETER_MM:g})",
@@ -275,22 +284,22 @@ def _add_study(sub: argparse._SubParsersAction) -> None:
         default="study",
         help="whose sharding and sample (default study)",
     )
-    run.add_argument("--shard", type=int, default=0, metavar="K")
+    run.add_argument("--shard", type=COUNT, default=0, metavar="K")
     run.add_argument(
         "--shard-size",
-        type=int,
+        type=POSITIVE,
         default=None,
         metavar="N",
         help=f"shapes per shard (default {d.shapes_per_shard}, sweep {d.sweep.shapes_per_shard})",
     )
     run.add_argument(
         "--sample",
-        type=int,
+        type=POSITIVE,
         default=None,
         metavar="N",
         help=f"seeded sample first (default: none, sweep {d.sweep.shapes_per_set})",
     )
-    run.add_argument("--sample-seed", type=int, default=None, metavar="S")
+    run.add_argument("--sample-seed", type=seed, default=None, metavar="S")
     run.add_argument("--out", required=True, metavar="SHARD.parquet")
     add_grid_arguments(run)
     tables = steps.add_parser("tables", help="rate tables of the study (or --sweep)")
@@ -309,7 +318,7 @@ def _add_study(sub: argparse._SubParsersAction) -> None:
     figs.add_argument("--tables", required=True, metavar="DIR")
     figs.add_argument("--formations", required=True, metavar="F.json")
     figs.add_argument("--shapes", nargs="*", default=[], metavar="SET.parquet")
-    figs.add_argument("--examples", type=int, default=4, help="failure examples per set")
+    figs.add_argument("--examples", type=COUNT, default=4, help="failure examples per set")
     figs.add_argument("--sweep", action="store_true")
     figs.add_argument(
         "--certified",
@@ -324,22 +333,22 @@ def _add_study(sub: argparse._SubParsersAction) -> None:
     cert.add_argument("--shapes", nargs="+", required=True, metavar="SET.parquet")
     cert.add_argument("--formations", required=True, metavar="F.json")
     cert.add_argument(
-        "--per-set", type=int, default=None, metavar="N", help=f"(default {d.certify_per_set})"
+        "--per-set", type=POSITIVE, default=None, metavar="N", help=f"(default {d.certify_per_set})"
     )
-    cert.add_argument("--seed", type=int, default=None, help=f"(default {d.certify_seed})")
+    cert.add_argument("--seed", type=seed, default=None, help=f"(default {d.certify_seed})")
     cert.add_argument(
-        "--chunk", type=int, default=0, metavar="K", help="chunk of each set's sample (default 0)"
+        "--chunk", type=COUNT, default=0, metavar="K", help="chunk of each set's sample (default 0)"
     )
     cert.add_argument(
         "--chunk-size",
-        type=int,
+        type=COUNT,
         default=None,
         metavar="N",
         help=f"verdicts per chunk and set (default {d.certify_per_chunk}; 0: the whole sample)",
     )
     cert.add_argument(
         "--retry-rounds",
-        type=int,
+        type=COUNT,
         default=None,
         metavar="R",
         help=f"second pass of the undecided verdicts (default {d.certify_retry_rounds}; 0: none)",
@@ -368,22 +377,26 @@ def _add_study(sub: argparse._SubParsersAction) -> None:
     )
     dcd = d.certified_design
     dc.add_argument(
-        "--per-set", type=int, default=None, metavar="N", help=f"(default {dcd.shapes_per_set})"
+        "--per-set",
+        type=POSITIVE,
+        default=None,
+        metavar="N",
+        help=f"(default {dcd.shapes_per_set})",
     )
-    dc.add_argument("--seed", type=int, default=None, help=f"(default {dcd.seed})")
+    dc.add_argument("--seed", type=seed, default=None, help=f"(default {dcd.seed})")
     dc.add_argument(
-        "--chunk", type=int, default=0, metavar="K", help="chunk of each set's sample (default 0)"
+        "--chunk", type=COUNT, default=0, metavar="K", help="chunk of each set's sample (default 0)"
     )
     dc.add_argument(
         "--chunk-size",
-        type=int,
+        type=COUNT,
         default=None,
         metavar="N",
         help=f"shapes per chunk and set (default {dcd.shapes_per_chunk}; 0: the whole sample)",
     )
     dc.add_argument(
         "--retry-rounds",
-        type=int,
+        type=COUNT,
         default=None,
         metavar="R",
         help=f"second pass of the undecided (default {dcd.retry_rounds}; 0: none)",
@@ -414,7 +427,7 @@ def _add_study(sub: argparse._SubParsersAction) -> None:
     rr_.add_argument("--shards", nargs="+", required=True)
     rr_.add_argument("--shapes", required=True, metavar="SET.parquet")
     rr_.add_argument("--formations", required=True, metavar="F.json")
-    rr_.add_argument("--examples", type=int, default=4)
+    rr_.add_argument("--examples", type=COUNT, default=4)
     rr_.add_argument("--out", required=True, metavar="R.rrd")
     rr_.add_argument("--failures-dir", required=True, metavar="DIR")
     p.set_defaults(handler=run_study)

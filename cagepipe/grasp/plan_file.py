@@ -14,6 +14,7 @@ from cagepipe import schemas
 from cagepipe.errors import FormationError, PlanError
 from cagepipe.files import read_json, write_json
 from cagepipe.geometry.formation import Hand
+from cagepipe.geometry.rigid import rigid_transform
 
 PLAN_VERSION = 2
 READABLE_PLAN_VERSIONS = (1, 2)  # version 1 lacks the certification fields
@@ -49,6 +50,8 @@ def check_plan(obj: object, *, source: str) -> dict:
     where = _non_finite(plan, "")
     if where is not None:
         raise PlanError(f"{source}: not a valid plan at {where}: a number is NaN or infinite")
+    if "frames" in plan:  # replay places the plan by it: a scaled frame would distort it
+        rigid_transform(plan["frames"]["T_base_table"], frame=f"{source}: frames.T_base_table")
     if verdict == PLANNED:
         _check_against_hand(plan, source)
     return plan

@@ -8,7 +8,7 @@ from typing import ClassVar
 from cagepipe.caging.cspace import Grid
 from cagepipe.geometry.formation import Hand
 from cagepipe.grasp.antipodal import ParallelJaw
-from cagepipe.options import N_B_BOXES, require
+from cagepipe.options import N_B_BOXES, require, require_seed
 from cagepipe.shapes.demo import DEMO_OUTLINES
 
 
@@ -129,6 +129,8 @@ class RobustnessOptions:
         require(not unknown, f"{r}.demo_objects", unknown, ", ".join(DEMO_OUTLINES))
         for key in ("random_per_group", "mpeg7_shapes", "max_failure_logs"):
             require(getattr(self, key) >= 0, f"{r}.{key}", getattr(self, key), ">= 0")
+        for key in ("seed", "random_seed", "mpeg7_seed"):
+            require_seed(getattr(self, key), f"{r}.{key}")
         require(self.grid_boxes_xy >= 4, f"{r}.grid_boxes_xy", self.grid_boxes_xy, ">= 4")
         require(self.grid_extent_mm > 0, f"{r}.grid_extent_mm", self.grid_extent_mm, "> 0 mm")
         require(self.ntheta_boxes >= 4, "grid.ntheta_boxes", self.ntheta_boxes, ">= 4")

@@ -31,8 +31,9 @@ from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
 from scipy.spatial.transform import Rotation
 from zstandard import ZstdError
 
-from cagepipe.errors import CaptureError, InputFileError
+from cagepipe.errors import CaptureError, InputFileError, one_line
 from cagepipe.files import atomic_path, read_text
+from cagepipe.geometry.rigid import quaternion_rotation
 from cagepipe.sensing import rosbag1
 from cagepipe.sensing.sr4000 import CONFIDENCE_MIN, CameraModel, Capture, Frame, GroundTruth
 
@@ -541,7 +542,7 @@ def _frame_from_images(
     return Frame(int(t_ns), xyz_mm.astype(np.float32), intensity, confidence)
 
 
-def _transform(msg) -> tuple[str, str, np.ndarray]:
+def _transform(msg, path: Path) -> tuple[str, str, np.ndarray]:
     """(parent, child, T_parent_child mm) of a TransformStamped or foxglove.FrameTransform."""
     if hasattr(msg, "parent_frame_id"):
         parent, child, tr, rot = (
@@ -553,10 +554,14 @@ def _transform(msg) -> tuple[str, str, np.ndarray]:
     else:
         parent, child = msg.header.frame_id, msg.child_frame_id
         tr, rot = msg.transform.translation, msg.transform.rotation
+    parent, child = parent.lstrip("/"), child.lstrip("/")
     T = np.eye(4)
-    T[:3, :3] = Rotation.from_quat([rot.x, rot.y, rot.z, rot.w]).as_matrix()
+    frame = f"{path}: tf {parent} -> {child}"
+    T[:3, :3] = quaternion_rotation([rot.x, rot.y, rot.z, rot.w], frame=frame)
     T[:3, 3] = np.array([tr.x, tr.y, tr.z]) * 1000.0
-    return parent.lstrip("/"), child.lstrip("/"), T
+    if not np.isfinite(T).all():
+        raise CaptureError(f"{frame}: the translation is not finite")
+    return parent, child, T
 
 
 def _ground_truth(records: dict[str, dict[str, str]]) -> GroundTruth | None:
@@ -573,7 +578,11 @@ def _ground_truth(records: dict[str, dict[str, str]]) -> GroundTruth | None:
 
 
 def read_capture(
-    path: str | Path, *, topics: Topics | None = None, calibration: str | Path | None = None
+    path: str | Path,
+    *,
+    topics: Topics | None = None,
+    calibration: str | Path | None = None,
+    cloud_topic_required: bool = False,
 ) -> Capture:
     """Read an SR4000 capture from an MCAP file, a rosbag2 directory holding one, or a ROS 1
     `.bag` (as `rosbag record` of the ROS 1 `swissranger_camera` driver writes it).
@@ -584,7 +593,8 @@ def read_capture(
     below `sr4000.CONFIDENCE_MIN`. The camera transform
     is the calibration file's when one is given (`read_calibration`), else the `/tf_static`
     transform whose child is the cloud's frame (None when absent); the camera model is the
-    camera info's (the SR4000 default when absent).
+    camera info's (the SR4000 default when absent). With `cloud_topic_required` (a topic the
+    user named), a capture without that point-cloud topic is refused, not read from images.
 
     Raises
     ------
@@ -604,6 +614,11 @@ def read_capture(
     else:
         path = _mcap_file(path)
         available, records, metadata = _read_mcap(path, wanted)
+    if cloud_topic_required and topics.pointcloud not in available:
+        listing = ", ".join(sorted(available)) or "none"
+        raise CaptureError(
+            f"{path}: --topic {topics.pointcloud} is not in the capture; its topics: {listing}"
+        )
     from_images = topics.pointcloud not in available and topics.distance in available
     source = topics.distance if from_images else topics.pointcloud
     if source not in available:
@@ -622,7 +637,7 @@ def read_capture(
     by_time: dict[int, dict[str, object]] = {}
     for topic, t_ns, msg in records:
         if topic == topics.tf:
-            transforms += [_transform(t) for t in getattr(msg, "transforms", [msg])]
+            transforms += [_transform(t, path) for t in getattr(msg, "transforms", [msg])]
         elif topic == topics.camera_info:
             K = np.asarray(msg.k if hasattr(msg, "k") else msg.K).reshape(3, 3)
             camera = CameraModel.from_K(K, msg.width, msg.height)
@@ -723,22 +738,19 @@ def read_calibration(path: str | Path) -> tuple[str, str, np.ndarray]:
     try:
         obj = yaml.safe_load(read_text(path))
     except yaml.YAMLError as exc:
-        raise InputFileError(f"{path}: not valid YAML ({exc})") from None
+        raise InputFileError(f"{path}: not valid YAML ({one_line(exc)})") from None
     keys = ("parent_frame", "child_frame", "translation_m", "rotation_xyzw")
     if not isinstance(obj, dict) or any(k not in obj for k in keys):
         raise InputFileError(f"{path}: a calibration needs the keys {', '.join(keys)}")
     try:
         t = np.asarray(obj["translation_m"], dtype=np.float64).reshape(3)
-        q = np.asarray(obj["rotation_xyzw"], dtype=np.float64).reshape(4)
-        if not np.all(np.isfinite(t)) or not np.isfinite(q).all() or np.linalg.norm(q) < 1e-9:
-            raise ValueError("not finite or zero quaternion")
+        if not np.all(np.isfinite(t)):
+            raise ValueError("not finite")
     except (TypeError, ValueError) as exc:
-        raise InputFileError(
-            f"{path}: translation_m must be 3 numbers and rotation_xyzw a "
-            f"non-zero quaternion of 4 ({exc})"
-        ) from None
+        raise InputFileError(f"{path}: translation_m must be 3 finite numbers ({exc})") from None
+    frame = f"{path}: rotation_xyzw of frame {obj['child_frame']} in {obj['parent_frame']}"
     T = np.eye(4)
-    T[:3, :3] = Rotation.from_quat(q).as_matrix()
+    T[:3, :3] = quaternion_rotation(obj["rotation_xyzw"], frame=frame)
     T[:3, 3] = t * 1000.0
     return str(obj["parent_frame"]), str(obj["child_frame"]), T
 

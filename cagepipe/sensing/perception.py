@@ -24,7 +24,7 @@ import shapely
 
 from cagepipe.errors import CaptureError, PolygonError
 from cagepipe.geometry.polygon import Polygon
-from cagepipe.options import require
+from cagepipe.options import require, require_seed
 from cagepipe.sensing.error_bound import error_bound, frame_outlines
 from cagepipe.sensing.sr4000 import Capture
 
@@ -102,6 +102,7 @@ class PerceptionOptions:
         require(self.min_cluster_px >= 1, f"{c}.min_cluster_px", self.min_cluster_px, ">= 1")
         require(self.target >= 0, f"{c}.target", self.target, ">= 0")
         require(self.min_valid_points >= 1, f"{c}.min_valid_points", self.min_valid_points, ">= 1")
+        require_seed(self.seed, f"{c}.seed")
 
 
 @dataclass(frozen=True)

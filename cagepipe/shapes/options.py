@@ -5,9 +5,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from cagepipe.options import require
-from cagepipe.shapes.mpeg7 import BORDER_RULES, MPEG7_SAMPLE, TOLERANCE_MM
+from cagepipe.options import require, require_seed
+from cagepipe.shapes.mpeg7 import BORDER_RULES, MPEG7_FILES, MPEG7_SAMPLE, TOLERANCE_MM
 from cagepipe.shapes.shape import DIAMETER_MM
+
+MAX_SHAPES = 1_000_000
+"""Largest Alg. 1 set a run makes (the study's sets hold 1000); beyond it, a typo."""
 
 
 @dataclass(frozen=True)
@@ -17,6 +20,10 @@ class RandomSeeds:
     a: int = 1
     b: int = 2
     c: int = 3
+
+    def __post_init__(self) -> None:
+        for group in ("a", "b", "c"):
+            require_seed(getattr(self, group), f"shapes.random_seeds.{group}")
 
 
 @dataclass(frozen=True)
@@ -57,8 +64,11 @@ class ShapesOptions:
     def __post_init__(self) -> None:
         d = self.diameter_mm
         require(math.isfinite(d) and d > 0, "shapes.diameter_mm", d, "finite > 0 mm")
-        require(self.random_shapes >= 1, "shapes.random_shapes", self.random_shapes, ">= 1")
-        require(self.mpeg7_shapes >= 1, "shapes.mpeg7_shapes", self.mpeg7_shapes, ">= 1")
+        n = self.random_shapes
+        require(1 <= n <= MAX_SHAPES, "shapes.random_shapes", n, f"1..{MAX_SHAPES}")
+        n = self.mpeg7_shapes
+        require(1 <= n <= MPEG7_FILES, "shapes.mpeg7_shapes", n, f"1..{MPEG7_FILES}")
+        require_seed(self.mpeg7_seed, "shapes.mpeg7_seed")
         t = self.mpeg7_tolerance_mm
         require(math.isfinite(t) and t >= 0, "shapes.mpeg7_tolerance_mm", t, "finite >= 0 mm")
         require(

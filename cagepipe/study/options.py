@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from cagepipe.options import require
+from cagepipe.options import require, require_distinct, require_seed
 from cagepipe.study.formations import StudyFormation, study_formations, sweep_formations
 
 DESIGNS = ("study", "sweep", "sweep_full")
@@ -49,6 +49,7 @@ class SweepOptions:
         require(self.shapes_per_shard >= 1, f"{s}.shapes_per_shard", self.shapes_per_shard, ">= 1")
         full = self.full_shapes_per_shard
         require(full >= 1, f"{s}.full_shapes_per_shard", full, ">= 1")
+        require_seed(self.seed, f"{s}.seed")
 
 
 @dataclass(frozen=True)
@@ -85,6 +86,8 @@ class DesignCertifyOptions:
         rows = self.rows_h_mm
         require(not rows or min(rows) > 0, f"{s}.rows_h_mm", rows, "lengths > 0 mm")
         require(self.retry_rounds >= 0, f"{s}.retry_rounds", self.retry_rounds, ">= 0")
+        require_seed(self.seed, f"{s}.seed")
+        require_distinct(rows, f"{s}.rows_h_mm")
 
 
 @dataclass(frozen=True)
@@ -144,6 +147,9 @@ class StudyOptions:
         require(chunk >= 1, f"{s}.certify_per_chunk", chunk, ">= 1")
         retry = self.certify_retry_rounds
         require(retry >= 0, f"{s}.certify_retry_rounds", retry, ">= 0")
+        require_seed(self.certify_seed, f"{s}.certify_seed")
+        for key in ("widths_mm", "heights_mm", "square_sides_mm"):
+            require_distinct(getattr(self, key), f"{s}.{key}")
 
     def formations(self, design: str) -> list[StudyFormation]:
         """The formations of `design` ('study', 'sweep' or 'sweep_full')."""
