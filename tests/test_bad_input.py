@@ -16,6 +16,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from unittest import mock
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -91,7 +92,42 @@ def inputs(tmp_path_factory) -> Path:
         cid = w.register_channel("/swissranger/pointcloud2_raw", "cdr", sid)
         w.add_message(cid, log_time=1, data=b"\x00\x01\x00\x00junk", publish_time=1)
         w.finish()
+    _round_two_inputs(d, plan, formations, good_form, obj)
     return d
+
+
+def _round_two_inputs(d: Path, plan: dict, formations: dict, form: dict, obj: dict) -> None:
+    """Inputs of the second round: empty and duplicated lists, non-rigid frames, bad
+    quaternions, a YAML error, a polygon over the vertex limit, maps to conflict with."""
+    for name, frame in {
+        "scaled": np.diag([2.0, 2.0, 2.0, 1.0]),
+        "sheared": np.array([[1, 0.3, 0, 250], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]]),
+        "mirrored": np.diag([1.0, -1.0, 1.0, 1.0]),
+    }.items():
+        framed = {**plan, "frames": {"T_base_table": frame.tolist()}}
+        (d / f"plan_{name}_frame.json").write_text(json.dumps(framed))
+    for name, forms in {"none": [], "twice": [form, form]}.items():
+        (d / f"formations_{name}.json").write_text(json.dumps({**formations, "formations": forms}))
+    negative = {**formations, "diameter_mm": -80.0, "formations": [form]}
+    (d / "formations_negative_diameter.json").write_text(json.dumps(negative))
+    good_obj = {**obj, "height_mm": 30.0}
+    for name, objs in {"none": [], "twice": [good_obj, good_obj]}.items():
+        (d / f"objects_{name}.json").write_text(json.dumps({"version": 1, "objects": objs}))
+    calibration = {"parent_frame": "base_link", "child_frame": "swissranger",
+                   "translation_m": [0.2, 0.0, 0.8]}  # fmt: skip
+    for name, q in {"zero": [0, 0, 0, 0], "scaled": [0, 0, 0, 2]}.items():
+        text = json.dumps({**calibration, "rotation_xyzw": q})
+        (d / f"calibration_{name}_quaternion.yaml").write_text(text)
+    (d / "calibration_broken.yaml").write_text("parent_frame: [base\nchild_frame: }\n")
+    angles = np.linspace(0, 2 * np.pi, 200_000, endpoint=False)
+    ring = np.round(np.c_[30 * np.cos(angles), 30 * np.sin(angles)], 4).tolist()
+    (d / "many_vertices.json").write_text(json.dumps({"vertices": ring}))
+    square = Polygon(np.array(SQUARE["vertices"]))
+    with mock.patch.object(mcap_io, "_quaternion_xyzw", return_value=np.zeros(4)):
+        mcap_io.write_capture(d / "zero_tf.mcap", sr4000.simulate_capture(square, n_frames=1))
+    grid = ["--grid", "40,40,16", "--width-step", "10"]
+    argv = ["cspace", "--polygon", str(d / "square.json"), "--out", str(d / "maps.npz"), *grid]
+    assert main(argv) == 0
 
 
 @pytest.fixture()
@@ -343,6 +379,221 @@ CASES = {
     "perceive-rerun-nowhere": (
         "perceive --capture {i}/capture.mcap --out {o}/p.json --rerun /proc/x.rrd",
         "/proc/x.rrd",
+    ),
+    # --- round two: numbers (non-finite, negative, zero, huge, not integral) -----------------
+    "cage-formation-negative": ("cage --polygon {i}/square.json --formation=-60,50", "--formation"),
+    "cage-formation-nan": ("cage --polygon {i}/square.json --formation nan,50", "--formation"),
+    "cage-finger-radius-nan": (
+        "cage --polygon {i}/square.json --formation 60,50 --finger-radius nan",
+        r"--finger-radius: nan is out of range; valid: a finite number >= 0 mm",
+    ),
+    "cage-grid-not-integral": (
+        "cage --polygon {i}/square.json --formation 60,50 --grid 60.5,60,24",
+        "--grid",
+    ),
+    "cage-options-nb-fraction": (
+        'cage --polygon {i}/square.json --formation 60,50 --options {{"grid":{{"n_b_boxes":2.5}}}}',
+        r"grid\.n_b_boxes: expected an integer",
+    ),
+    "capture-seed-negative": (
+        "capture simulate --polygon {i}/square.json --out {o}/c.mcap --seed=-1",
+        r"--seed: -1 is out of range; valid: an integer 0\.\.4294967295",
+    ),
+    "capture-camera-height-zero": (
+        "capture simulate --polygon {i}/square.json --out {o}/c.mcap --camera-height 0",
+        "--camera-height",
+    ),
+    "capture-zstd-level-huge": (
+        "capture simulate --polygon {i}/square.json --out {o}/c.mcap --zstd-level 99",
+        r"--zstd-level: 99 is out of range; valid: an integer 1\.\.22",
+    ),
+    "capture-pose-nan": (
+        "capture simulate --polygon {i}/square.json --out {o}/c.mcap --pose 300,nan,0",
+        "--pose",
+    ),
+    "capture-rate-inf": (
+        "capture simulate --polygon {i}/square.json --out {o}/c.mcap --rate inf",
+        "--rate",
+    ),
+    "cspace-extent-inf": (
+        "cspace --polygon {i}/square.json --out {o}/m.npz --extent inf",
+        "finite",
+    ),
+    "perceive-seed-negative": (
+        "perceive --capture {i}/capture.mcap --out {o}/p.json "
+        '--options {{"capture":{{"seed":-1}}}}',
+        r"capture\.seed = -1 is out of range; valid: an integer 0\.\.4294967295",
+    ),
+    "plan-nb-fraction": ("plan --polygon {i}/square.json --out {o}/p.json --nb 2.5", "--nb"),
+    "replay-place-nan": (
+        "replay --plan {plan} --driver sim --out {o} --place 250,nan,0",
+        "--place",
+    ),
+    "shapes-random-seed-negative": (
+        "shapes random --group a --n 3 --seed=-3 --out {o}/s.parquet",
+        r"--seed: -3 is out of range",
+    ),
+    "shapes-random-n-huge": (
+        "shapes random --group a --n 10000000000 --seed 1 --out {o}/s.parquet",
+        r"shapes\.random_shapes = 10000000000 is out of range; valid: 1\.\.1000000",
+    ),
+    "shapes-mpeg7-n-huge": (
+        "shapes mpeg7 --dir {i} --n 5000 --out {o}/s.parquet",
+        r"shapes\.mpeg7_shapes = 5000 is out of range; valid: 1\.\.1400",
+    ),
+    "study-run-shard-negative": (
+        "study run --shapes {i}/set.parquet --formations {i}/formations.json --shard=-1 "
+        "--out {o}/s.parquet",
+        r"--shard: -1 is out of range",
+    ),
+    "study-run-sample-zero": (
+        "study run --shapes {i}/set.parquet --formations {i}/formations.json --sample 0 "
+        "--out {o}/s.parquet",
+        "--sample",
+    ),
+    "study-certify-seed-negative": (
+        "study certify --shards {i}/set.parquet --shapes {i}/set.parquet "
+        "--formations {i}/formations.json --seed=-1 --out {o}/s.parquet",
+        "--seed",
+    ),
+    "study-sweep-seed-negative": (
+        'study formations --out {o}/f.json --options {{"study":{{"sweep":{{"seed":-1}}}}}}',
+        r"study\.sweep\.seed = -1",
+    ),
+    "robustness-seed-negative": (
+        "robustness run --objects {i}/objects_x.json --object o --seed=-1 --out {o}/t.parquet",
+        "--seed",
+    ),
+    "robustness-objects-diameter-negative": (
+        "robustness objects --diameter=-80 --out {o}/o.json",
+        "--diameter",
+    ),
+    "robustness-summarise-n-boot-small": (
+        "robustness summarise --trials {i}/set.parquet --out-dir {o} --n-boot 5",
+        r"--n-boot: 5 is out of range; valid: an integer 100\.\.1000000000",
+    ),
+    # --- round two: lists and ids (empty, duplicated, negative sizes) -----------------------
+    "study-formations-none": (
+        "study run --shapes {i}/set.parquet --formations {i}/formations_none.json "
+        "--out {o}/s.parquet",
+        "no formations",
+    ),
+    "study-formations-twice": (
+        "study run --shapes {i}/set.parquet --formations {i}/formations_twice.json "
+        "--out {o}/s.parquet",
+        "formation id 'basic-w48-h30' is repeated",
+    ),
+    "study-formations-negative-diameter": (
+        "study run --shapes {i}/set.parquet --formations {i}/formations_negative_diameter.json "
+        "--out {o}/s.parquet",
+        r"diameter_mm: -80\.0 is less than or equal to the minimum of 0",
+    ),
+    "study-widths-twice": (
+        "study formations --widths 16,32,16 --out {o}/f.json",
+        r"study\.widths_mm = \[16\.0, 32\.0, 16\.0\] repeats 16\.0",
+    ),
+    "study-shapes-diameter-negative": (
+        'study formations --out {o}/f.json --options {{"shapes":{{"diameter_mm":-80}}}}',
+        "diameter_mm = -80",
+    ),
+    "robustness-objects-none": (
+        "robustness objects --demo , --random-per-group 0 --mpeg7 0 --out {o}/o.json",
+        "no objects",
+    ),
+    "robustness-run-objects-none": (
+        "robustness run --objects {i}/objects_none.json --object o --out {o}/t.parquet",
+        "no objects",
+    ),
+    "robustness-run-objects-twice": (
+        "robustness run --objects {i}/objects_twice.json --object o --out {o}/t.parquet",
+        "object id 'o' is repeated",
+    ),
+    "robustness-noise-levels-empty": (
+        "robustness run --objects {i}/objects_x.json --object o --noise-levels , "
+        "--out {o}/t.parquet",
+        "noise_levels",
+    ),
+    # --- round two: transforms (quaternions, rigid frames) ----------------------------------
+    "perceive-calibration-zero-quaternion": (
+        "perceive --capture {i}/capture.mcap --calibration {i}/calibration_zero_quaternion.yaml "
+        "--out {o}/p.json",
+        r"rotation_xyzw of frame swissranger in base_link: .* has norm 0",
+    ),
+    "perceive-calibration-scaled-quaternion": (
+        "perceive --capture {i}/capture.mcap --calibration {i}/calibration_scaled_quaternion.yaml"
+        " --out {o}/p.json",
+        "has norm 2; valid: a unit quaternion",
+    ),
+    "perceive-tf-zero-quaternion": (
+        "perceive --capture {i}/zero_tf.mcap --out {o}/p.json",
+        r"zero_tf\.mcap: tf base_link -> swissranger: .* has norm 0",
+    ),
+    "replay-plan-scaled-frame": (
+        "replay --plan {i}/plan_scaled_frame.json --driver sim --out {o}",
+        r"frames\.T_base_table: the rotation is not orthonormal \(column norms 2, 2, 2",
+    ),
+    "replay-plan-sheared-frame": (
+        "replay --plan {i}/plan_sheared_frame.json --driver sim --out {o}",
+        "not orthonormal",
+    ),
+    "replay-plan-mirrored-frame": (
+        "replay --plan {i}/plan_mirrored_frame.json --driver sim --out {o}",
+        "det -1",
+    ),
+    # --- round two: conflicts between a flag and a file -------------------------------------
+    "plan-cspace-finger-radius": (
+        "plan --polygon {i}/square.json --cspace {i}/maps.npz --out {o}/p.json --finger-radius 3",
+        "--finger-radius 3: redundant with --cspace .*maps.npz, whose maps were made with 5",
+    ),
+    "plan-cspace-grid": (
+        "plan --polygon {i}/square.json --cspace {i}/maps.npz --out {o}/p.json --grid 50,50,16",
+        "--grid 50,50,16: redundant .* made with 40,40,16",
+    ),
+    "plan-cspace-nb": (
+        "plan --polygon {i}/square.json --cspace {i}/maps.npz --out {o}/p.json --nb 30",
+        "--nb 30: redundant .* made with 25",
+    ),
+    "plan-cspace-hand-config": (
+        "plan --polygon {i}/square.json --cspace {i}/maps.npz --out {o}/p.json "
+        '--options {{"plan":{{"fixed_distance_mm":20}},"grid":{{"nx_boxes":40,"ny_boxes":40,'
+        '"ntheta_boxes":16}}}}',
+        r"plan\.fixed_distance_mm = 20 contradicts --cspace .*maps\.npz, made with 30",
+    ),
+    "perceive-topic-missing": (
+        "perceive --capture {i}/capture.mcap --topic /camera/points --out {o}/p.json",
+        "--topic /camera/points is not in the capture; its topics: /swissranger/",
+    ),
+    # --- round two: messages of one line (parsers, usage) -----------------------------------
+    "perceive-calibration-yaml": (
+        "perceive --capture {i}/capture.mcap --calibration {i}/calibration_broken.yaml "
+        "--out {o}/p.json",
+        r"calibration_broken\.yaml: not valid YAML \(.*; .*line",
+    ),
+    "cage-unknown-flag": (
+        "cage --polygon {i}/square.json --formation 60,50 --bogus 1",
+        "unrecognized arguments: --bogus",
+    ),
+    "plan-missing-out": ("plan --polygon {i}/square.json", "required: --out"),
+    # --- round two: size limits ---------------------------------------------------------------
+    "cage-many-vertices": (
+        "cage --polygon {i}/many_vertices.json --formation 60,50",
+        "200000 vertices is more than the limit of 5000",
+    ),
+    "plan-many-vertices": (
+        "plan --polygon {i}/many_vertices.json --out {o}/p.json",
+        "200000 vertices is more than the limit of 5000",
+    ),
+    "cspace-many-vertices": (
+        "cspace --polygon {i}/many_vertices.json --out {o}/m.npz",
+        "200000 vertices",
+    ),
+    "capture-many-vertices": (
+        "capture simulate --polygon {i}/many_vertices.json --out {o}/c.mcap",
+        "200000 vertices",
+    ),
+    "capture-frames-memory": (
+        "capture simulate --polygon {i}/square.json --out {o}/c.mcap --frames 100000000",
+        "100000000 frames needs about",
     ),
 }
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 
 from cagepipe import viz
@@ -13,6 +14,7 @@ from cagepipe.cli.args import (
     grid_options,
     plan_options,
 )
+from cagepipe.errors import ConfigError
 from cagepipe.grasp import maps as cspace_maps
 from cagepipe.grasp import plan
 
@@ -25,6 +27,7 @@ def run_plan(args: argparse.Namespace) -> int:
         return _run_robust(args, polygon, options)
     if args.cspace:  # the maps carry the hand, grid, n_b and rule they were made with
         maps = cspace_maps.read_cspace(args.cspace)
+        _check_against_maps(args, options, maps)
         hand, grid, n_b, certified = maps.hand, maps.grid, maps.n_b, maps.certified
         supersample = maps.supersample
     else:
@@ -49,6 +52,72 @@ def run_plan(args: argparse.Namespace) -> int:
             viz.log_plan(rec, result)
     print(json.dumps({k: content[k] for k in ("verdict", "reason", "pregrasp", "elapsed_ms")}))
     return 0
+
+
+# flags whose value --cspace maps carry (argparse dest -> flag)
+_MAP_FLAGS = {
+    "fixed_distance": "--fixed-distance",
+    "width_range": "--width-range",
+    "finger_radius": "--finger-radius",
+    "square": "--square",
+    "grid": "--grid",
+    "extent": "--extent",
+    "nb": "--nb",
+    "certified": "--certified",
+}
+
+
+def _check_against_maps(args: argparse.Namespace, options, maps) -> None:
+    """Refuse what --cspace maps make redundant or contradict.
+
+    A flag of the hand, grid, n_b or rule is redundant (the maps' value is used) and refused
+    with both values; config sections (--options) that describe other maps than these are a
+    conflict naming both values (remake the maps, or fix the config).
+    """
+    hand, grid, g = maps.hand, maps.grid, grid_options(args)
+    made = {
+        "fixed_distance": hand.fixed_distance_mm,
+        "width_range": (hand.width_min_mm, hand.width_max_mm),
+        "finger_radius": hand.finger_radius_mm,
+        "square": hand.square,
+        "grid": (grid.nx, grid.ny, grid.ntheta),
+        "extent": grid.extent_mm,
+        "nb": maps.n_b,
+        "certified": maps.certified,
+    }
+    for dest, flag in _MAP_FLAGS.items():
+        value = getattr(args, dest)
+        if value is not None:
+            raise ConfigError(
+                f"{flag} {_shown(value)}: redundant with --cspace {args.cspace}, whose maps "
+                f"were made with {_shown(made[dest])}; drop the flag (the maps' value is used)"
+            )
+    asked = {
+        "plan.fixed_distance_mm": (options.hand.fixed_distance_mm, hand.fixed_distance_mm),
+        "plan.width_min_mm": (options.hand.width_min_mm, hand.width_min_mm),
+        "plan.width_max_mm": (options.hand.width_max_mm, hand.width_max_mm),
+        "plan.finger_radius_mm": (options.hand.finger_radius_mm, hand.finger_radius_mm),
+        "plan.square": (options.hand.square, hand.square),
+        "plan.certified": (options.certified, maps.certified),
+        "grid.nx_boxes": (g.nx_boxes, grid.nx),
+        "grid.ny_boxes": (g.ny_boxes, grid.ny),
+        "grid.ntheta_boxes": (g.ntheta_boxes, grid.ntheta),
+        "grid.extent_mm": (g.extent_mm, grid.extent_mm),
+        "grid.n_b_boxes": (g.n_b_boxes, maps.n_b),
+        "grid.supersample": (g.supersample, maps.supersample),
+    }
+    for key, (config, file) in asked.items():
+        if not math.isclose(config, file, rel_tol=1e-9, abs_tol=1e-9):
+            raise ConfigError(
+                f"{key} = {_shown(config)} contradicts --cspace {args.cspace}, made with "
+                f"{_shown(file)}; remake the maps or fix the config"
+            )
+
+
+def _shown(value: object) -> str:
+    if isinstance(value, tuple):
+        return ",".join(_shown(v) for v in value)
+    return f"{value:g}" if isinstance(value, float) else str(value)
 
 
 def _run_robust(args: argparse.Namespace, polygon, options) -> int:

@@ -20,6 +20,11 @@ _MIN_AREA_MM2 = 1e-9
 _SUBPIXEL_BITS = 8
 _CROSSING_CHUNK = 256
 
+MAX_VERTICES = 5000
+"""Most vertices a polygon file may hold: the simplicity check is O(N²) (5000 vertices take
+about 2 s on a loaded core; 200,000 would take hours). Perceived and MPEG-7 outlines are
+simplified to far fewer; a longer outline is refused with its count, to be simplified."""
+
 
 @dataclass(frozen=True, eq=False)
 class Polygon:
@@ -146,6 +151,11 @@ def polygon_from_json(obj: object, *, source: str = "polygon") -> Polygon:
         isinstance(p, list) and all(_is_number(c) for c in p) for p in raw
     ):
         raise PolygonError(f"{source}: 'vertices' must be [[x, y], ...] numbers")
+    if len(raw) > MAX_VERTICES:
+        raise PolygonError(
+            f"{source}: {len(raw)} vertices is more than the limit of {MAX_VERTICES}; "
+            f"simplify the outline"
+        )
     try:
         vertices = np.asarray(raw, dtype=np.float64)
     except (TypeError, ValueError, OverflowError) as exc:

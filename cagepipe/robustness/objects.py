@@ -6,6 +6,7 @@ outlines in mm in the object's own frame.
 
 from __future__ import annotations
 
+import collections
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -16,7 +17,7 @@ import numpy as np
 from cagepipe import shapes
 from cagepipe.errors import CagepipeError, InputFileError
 from cagepipe.files import read_json, write_json
-from cagepipe.geometry.polygon import Polygon
+from cagepipe.geometry.polygon import Polygon, polygon_from_json
 from cagepipe.shapes.shape import DIAMETER_MM
 
 FORMAT_VERSION = 1
@@ -141,7 +142,8 @@ def object_set(
 
 
 def write_objects(path: str | Path, objects: Sequence[TargetObject]) -> None:
-    """Write the objects as JSON (atomically)."""
+    """Write the objects as JSON (atomically); the set is checked as `read_objects` checks it."""
+    check_object_set(objects, source=f"object list {path}")
     write_json(
         path,
         {
@@ -166,11 +168,29 @@ def read_objects(path: str | Path) -> list[TargetObject]:
     if not isinstance(obj, dict) or obj.get("version") != FORMAT_VERSION:
         raise InputFileError(f"{path}: not a robustness object list of version {FORMAT_VERSION}")
     try:
-        return [
+        objects = [
             TargetObject(
-                o["id"], o["kind"], o["source"], Polygon(np.asarray(o["vertices"])), o["height_mm"]
+                o["id"],
+                o["kind"],
+                o["source"],
+                polygon_from_json(o, source=f"object {o['id']}"),
+                o["height_mm"],
             )
             for o in obj["objects"]
         ]
     except (KeyError, TypeError, ValueError, CagepipeError) as exc:
         raise InputFileError(f"{path}: malformed robustness object list ({exc})") from None
+    check_object_set(objects, source=str(path))
+    return objects
+
+
+def check_object_set(objects: Sequence[TargetObject], *, source: str) -> None:
+    """InputFileError naming `source` unless the set is non-empty with distinct ids."""
+    if not objects:
+        raise InputFileError(f"{source}: no objects; valid: a non-empty object set")
+    counts = collections.Counter(o.id for o in objects)
+    repeated = sorted(i for i, n in counts.items() if n > 1)
+    if repeated:
+        raise InputFileError(
+            f"{source}: object id {repeated[0]!r} is repeated; valid: distinct ids"
+        )

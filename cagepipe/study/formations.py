@@ -5,6 +5,7 @@ w is the inter-finger distance along x (the actuated one), h along y (fixed); le
 
 from __future__ import annotations
 
+import collections
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -97,7 +98,9 @@ def write_formations(
     finger_radius_mm: float,
     diameter_mm: float,
 ) -> None:
-    """Write the formation list that every shard of a study reads (JSON, atomic)."""
+    """Write the formation list that every shard of a study reads (JSON, atomic); the list is
+    checked as `read_formations` checks it (FormationError)."""
+    check_formation_list(formations, finger_radius_mm, diameter_mm, source=f"formation list {path}")
     content = {
         "version": FORMAT_VERSION,
         "finger_radius_mm": float(finger_radius_mm),
@@ -115,6 +118,33 @@ def read_formations(path: str | Path) -> tuple[list[StudyFormation], float, floa
     schemas.check(obj, "study", source=str(path))
     try:
         formations = [StudyFormation(**f) for f in obj["formations"]]
-        return formations, float(obj["finger_radius_mm"]), float(obj["diameter_mm"])
+        radius, diameter = float(obj["finger_radius_mm"]), float(obj["diameter_mm"])
+        check_formation_list(formations, radius, diameter, source=str(path))
     except (KeyError, TypeError, FormationError) as exc:
         raise InputFileError(f"{path}: malformed formation file ({exc})") from None
+    return formations, radius, diameter
+
+
+def check_formation_list(
+    formations: list[StudyFormation], finger_radius_mm: float, diameter_mm: float, *, source: str
+) -> None:
+    """FormationError naming `source` unless the list is non-empty with distinct ids, the
+    finger radius finite >= 0 and the background diameter finite > 0 (mm)."""
+    if not formations:
+        raise FormationError(f"{source}: no formations; valid: a non-empty list")
+    counts = collections.Counter(f.id for f in formations)
+    repeated = sorted(i for i, n in counts.items() if n > 1)
+    if repeated:
+        raise FormationError(
+            f"{source}: formation id {repeated[0]!r} is repeated; valid: distinct ids"
+        )
+    if not (math.isfinite(finger_radius_mm) and finger_radius_mm >= 0):
+        raise FormationError(
+            f"{source}: finger_radius_mm = {finger_radius_mm!r} is out of range; "
+            "valid: a finite number >= 0 mm"
+        )
+    if not (math.isfinite(diameter_mm) and diameter_mm > 0):
+        raise FormationError(
+            f"{source}: diameter_mm = {diameter_mm!r} is out of range; "
+            "valid: a finite number > 0 mm"
+        )
