@@ -76,6 +76,10 @@ class ReplayOptions:
         rate = self.control_rate_hz
         require(math.isfinite(rate) and rate > 0, "replay.control_rate_hz", rate, "> 0 Hz")
         require(isinstance(self.physics, dict), "replay.physics", self.physics, "a mapping")
+        v = self.velocity_scale
+        require(0 < v <= 1, "replay.velocity_scale", v, "0 < velocity_scale <= 1")
+        a = self.acceleration_rad_s2
+        require(a > 0, "replay.acceleration_rad_s2", a, "> 0 rad/s²")
         self.settings()
 
     def settings(self):
