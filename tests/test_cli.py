@@ -72,8 +72,8 @@ def test_cage_options_reach_the_test(octagon_file):
         (json.dumps({"vertices": [[0, 0], [1, 1]]}), [], "at least 3 vertices"),
         (json.dumps({"vertices": [[0, 0], [1, 0], [None, 1]]}), [], "vertex 2 is not finite"),
         (json.dumps({"vertices": [[0, 0], [1, 0], [2, 0]]}), [], "zero area"),
-        (json.dumps(OCTAGON), ["--formation", "0,30"], "width w must be > 0"),
-        (json.dumps(OCTAGON), ["--formation", "64,-1"], "height h must be > 0"),
+        (json.dumps(OCTAGON), ["--formation", "0,30"], "--formation: 0,30 is out of range"),
+        (json.dumps(OCTAGON), ["--formation", "64,-1"], "--formation: 64,-1 is out of range"),
         (json.dumps(OCTAGON), ["--extent", "40"], "grid too small"),
     ],
 )

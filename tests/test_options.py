@@ -95,7 +95,7 @@ def test_the_shipped_config_section_builds_its_options(section):
         ("replay", {"grasp_height_mm": -50}, r"replay\.grasp_height_mm = -50\.0 is out of range"),
         ("replay", {"place": {"x_mm": 1}}, r"replay\.place: .*y_mm"),
         ("replay", {"control_rate_hz": 0}, r"replay\.control_rate_hz = 0\.0 is out of range"),
-        ("shapes", {"random_shapes": 0}, r"shapes\.random_shapes = 0 is out of range; valid: >= 1"),
+        ("shapes", {"random_shapes": 0}, r"shapes\.random_shapes = 0 .*; valid: 1\.\.1000000"),
         ("shapes", {"random_seeds": {"d": 4}}, r"shapes\.random_seeds\.d: unknown key"),
         ("shapes", {"mpeg7_border": "crop"}, r"shapes\.mpeg7_border = 'crop' .* pad, skip"),
     ],

@@ -59,7 +59,7 @@ def positive_pair(text: str) -> tuple[float, float]:
     """'A,B' of two finite numbers > 0 (a formation's w and h, mm)."""
     a, b = pair(text)
     if not (math.isfinite(a) and math.isfinite(b) and a > 0 and b > 0):
-        raise argparse.ArgumentTypeError(f"{text} is out of range; valid: two finite lengths > 0")
+        raise argparse.ArgumentTypeError(f"{text} is out of range; valid: w,h finite > 0 mm")
     return a, b
 
 
