@@ -107,6 +107,9 @@ def require(ok: bool, key: str, value: object, valid: str) -> None:
         raise ConfigError(f"{key} = {value!r} is out of range; valid: {valid}")
 
 
+INT_MAX = 2**63 - 1
+"""Largest integer any option takes (numpy's int64); every range check is within it."""
+
 SEED_MAX = 2**32 - 1
 """Largest seed numpy's generators take (seeds are 0..2³² − 1)."""
 
@@ -154,8 +157,15 @@ def _coerce(value: Any, hint: Any, key: str) -> Any:
             raise ConfigError(f"{key}: expected true or false, got {value!r}")
         return value
     if hint is int:
-        if isinstance(value, bool) or not isinstance(value, int | float) or value != int(value):
+        number = isinstance(value, int | float) and not isinstance(value, bool)
+        if not number or (isinstance(value, float) and not math.isfinite(value)):
             raise ConfigError(f"{key}: expected an integer, got {value!r}")
+        if value != int(value):
+            raise ConfigError(f"{key}: expected an integer, got {value!r}")
+        if abs(value) > INT_MAX:
+            digits = len(str(abs(int(value))))
+            raise ConfigError(f"{key}: an integer of {digits} digits is out of range; valid: "
+                              f"|value| <= {INT_MAX}")  # fmt: skip
         return int(value)
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, int | float):

@@ -236,6 +236,18 @@ CASES = {
         'cage --polygon {i}/square.json --formation 60,50 --options {{"grid":{{"n_b_boxes":2.5}}}}',
         r"grid\.n_b_boxes: expected an integer",
     ),
+    "cage-options-integer-nan": (
+        'cage --polygon {i}/square.json --formation 60,50 --options {{"grid":{{"nx_boxes":NaN}}}}',
+        r"grid\.nx_boxes: expected an integer, got nan",
+    ),
+    "cage-grid-400-digits": (
+        "cage --polygon {i}/square.json --formation 60,50 --grid 1" + "0" * 400 + ",40,16",
+        r"grid\.nx_boxes: an integer of 401 digits is out of range",
+    ),
+    "shapes-random-n-400-digits": (
+        "shapes random --group a --n 1" + "0" * 400 + " --out {o}/s.parquet",
+        r"shapes\.random_shapes: an integer of 401 digits is out of range",
+    ),
     "capture-seed-negative": (
         "capture simulate --polygon {i}/square.json --out {o}/c.mcap --seed=-1",
         r"--seed: -1 is out of range; valid: an integer 0\.\.4294967295",

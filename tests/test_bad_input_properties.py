@@ -31,7 +31,7 @@ FEW = settings(HYPOTHESIS, max_examples=6)
 
 NON_FINITE = st.sampled_from(["nan", "inf", "-inf"])
 NEGATIVE = st.floats(max_value=-1e-6, min_value=-1e300).map(repr)
-HUGE_INT = st.integers(min_value=2**32, max_value=10**30).map(str)
+HUGE_INT = st.integers(min_value=2**32, max_value=10**400).map(str)
 NOT_INTEGRAL = st.floats(0.1, 1e6).filter(lambda v: v != int(v)).map(repr)
 
 

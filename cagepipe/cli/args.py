@@ -32,11 +32,12 @@ def number(
             value = int(text) if integral else float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not {valid}") from None
-        ok = math.isfinite(value)
+        ok = integral or math.isfinite(value)
         ok = ok and (lo is None or (value > lo if lo_open else value >= lo))
         ok = ok and (hi is None or value <= hi)
         if not ok:
-            raise argparse.ArgumentTypeError(f"{text} is out of range; valid: {valid}")
+            shown = text if len(text) <= 24 else f"{text[:20]}... ({len(text)} characters)"
+            raise argparse.ArgumentTypeError(f"{shown} is out of range; valid: {valid}")
         return value
 
     return parse
