@@ -278,6 +278,10 @@ CASES = {
         r"capture\.seed = -1 is out of range; valid: an integer 0\.\.4294967295",
     ),
     "plan-nb-fraction": ("plan --polygon {i}/square.json --out {o}/p.json --nb 2.5", "--nb"),
+    "replay-physics-friction-nan": (
+        "replay --plan {plan} --driver mujoco --out {o} --physics friction=nan",
+        r"replay\.physics: friction must be > 0",
+    ),
     "replay-place-nan": (
         "replay --plan {plan} --driver sim --out {o} --place 250,nan,0",
         "--place",
@@ -360,6 +364,15 @@ CASES = {
     "robustness-run-objects-twice": (
         "robustness run --objects {i}/objects_twice.json --object o --out {o}/t.parquet",
         "object id 'o' is repeated",
+    ),
+    "robustness-noise-levels-twice": (
+        "robustness run --objects {i}/objects_x.json --object o --noise-levels 0,1,1 "
+        "--out {o}/t.parquet",
+        r"robustness\.noise_levels = \[0\.0, 1\.0, 1\.0\] repeats 1\.0",
+    ),
+    "robustness-objects-demo-twice": (
+        "robustness objects --demo box,box --out {o}/o.json",
+        "demo_objects = .* repeats 'box'",
     ),
     "robustness-noise-levels-empty": (
         "robustness run --objects {i}/objects_x.json --object o --noise-levels , "

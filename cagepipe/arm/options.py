@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, field, fields, is_dataclass
 
 from cagepipe.arm.trajectory import MotionLimits
+from cagepipe.errors import CagepipeError, ConfigError
 from cagepipe.options import require
 from cagepipe.physics.pick import PhysicsSettings
 
@@ -80,6 +81,10 @@ class ReplayOptions:
         require(0 < v <= 1, "replay.velocity_scale", v, "0 < velocity_scale <= 1")
         a = self.acceleration_rad_s2
         require(a > 0, "replay.acceleration_rad_s2", a, "> 0 rad/s²")
+        try:
+            PhysicsSettings.from_mapping(self.physics)
+        except CagepipeError as exc:
+            raise ConfigError(f"replay.physics: {exc}") from None
         self.settings()
 
     def settings(self):

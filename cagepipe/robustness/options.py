@@ -8,7 +8,7 @@ from typing import ClassVar
 from cagepipe.caging.cspace import Grid
 from cagepipe.geometry.formation import Hand
 from cagepipe.grasp.antipodal import ParallelJaw
-from cagepipe.options import N_B_BOXES, require, require_seed
+from cagepipe.options import N_B_BOXES, require, require_distinct, require_seed
 from cagepipe.shapes.demo import DEMO_OUTLINES
 
 
@@ -116,6 +116,9 @@ class RobustnessOptions:
             self.pose_errors_mm,
             "a non-empty list of errors >= 0 mm",
         )
+        require_distinct(self.noise_levels, f"{r}.noise_levels")
+        require_distinct(self.pose_errors_mm, f"{r}.pose_errors_mm")
+        require_distinct(self.demo_objects, f"{r}.demo_objects")
         require(self.combined_level >= 0, f"{r}.combined_level", self.combined_level, ">= 0")
         require(self.n_boot >= 100, f"{r}.n_boot", self.n_boot, ">= 100")
         for key in ("control_xy_mm", "control_theta_deg", "pose_jitter_mm", "approach_margin_mm"):
