@@ -313,20 +313,19 @@ def _batch(path: Path, n: int) -> Path:
 
 @pytest.mark.parametrize(
     ("seed", "signum", "verb"),
-    [(1, signal.SIGINT, "cage"), (2, signal.SIGTERM, "cage"), (3, signal.SIGINT, "cspace")],
+    [(1, signal.SIGINT, "cage"), (2, signal.SIGTERM, "cage"), (3, signal.SIGINT, "replay")],
 )
-def test_a_signal_at_a_random_moment_of_a_kernel_batch_ends_cleanly(seed, signum, verb, tmp_path):
+def test_a_signal_at_a_random_moment_of_a_kernel_run_ends_cleanly(seed, signum, verb, tmp_path):
     out = old_outputs(tmp_path / "out")
     before = listing(out)
     if verb == "cage":
         argv = ["cage", "--polygons", str(_batch(tmp_path / "b.jsonl", 400)), "--formation",
                 "60,50", "--grid", "100,100,72", "--certify"]  # fmt: skip
-    else:
-        (tmp_path / "square.json").write_text(json.dumps(SQUARE))
-        argv = ["cspace", "--polygon", str(tmp_path / "square.json"), "--out", f"{out}/m.npz",
-                "--width-step", "1"]  # fmt: skip
+    else:  # MuJoCo: squeeze, lift and hold
+        argv = ["replay", "--plan", str(PLAN), "--driver", "mujoco", "--out", str(out)]
     proc = start(argv)
-    time.sleep(random.Random(seed).uniform(1.0, 4.0))  # imports, compiled kernels, the batch
+    late = 4.0 if verb == "cage" else 7.0  # a replay imports MuJoCo and builds its scene
+    time.sleep(random.Random(seed).uniform(1.0, late))  # imports, compiled kernels, the run
     proc.send_signal(signum)
     stdout, err = proc.communicate(timeout=120)
     assert "Traceback" not in err, err
