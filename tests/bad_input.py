@@ -99,6 +99,12 @@ def _round_two_inputs(d: Path, plan: dict, formations: dict, form: dict, obj: di
     }.items():
         framed = {**plan, "frames": {"T_base_table": frame.tolist()}}
         (d / f"plan_{name}_frame.json").write_text(json.dumps(framed))
+    placed = np.eye(4)
+    placed[0, 3] = 250.0
+    (d / "plan_placed_frame.json").write_text(
+        json.dumps({**plan, "frames": {"T_base_table": placed.tolist()}})
+    )
+    (d / "pose.json").write_text(json.dumps({"pose": {"x_mm": 300, "y_mm": 0, "theta_rad": 0}}))
     for name, forms in {"none": [], "twice": [form, form]}.items():
         (d / f"formations_{name}.json").write_text(json.dumps({**formations, "formations": forms}))
     negative = {**formations, "diameter_mm": -80.0, "formations": [form]}

@@ -425,6 +425,15 @@ CASES = {
         '"ntheta_boxes":16}}}}',
         r"plan\.fixed_distance_mm = 20 contradicts --cspace .*maps\.npz, made with 30",
     ),
+    "replay-polygon-and-plan-frames": (
+        "replay --plan {i}/plan_placed_frame.json --polygon {i}/pose.json --driver sim --out {o}",
+        r"--polygon .*pose\.json: redundant with .*frames\.T_base_table \(table origin at 250, 0",
+    ),
+    "replay-object-and-truth": (
+        "replay --plan {plan} --driver mujoco --object {i}/square.json --truth {i}/capture.mcap "
+        "--out {o}",
+        "both give the true object",
+    ),
     "perceive-topic-missing": (
         "perceive --capture {i}/capture.mcap --topic /camera/points --out {o}/p.json",
         "--topic /camera/points is not in the capture; its topics: /swissranger/",

@@ -14,7 +14,7 @@ from cagepipe.arm.katana import JOINT_NAMES, UrdfArm
 from cagepipe.arm.options import ReplayOptions
 from cagepipe.arm.replay import animation, replay
 from cagepipe.cli.args import add_options_argument, triple_float
-from cagepipe.errors import PhysicsError
+from cagepipe.errors import PhysicsError, PlanError
 from cagepipe.files import current_output_set
 from cagepipe.geometry.polygon import Polygon, read_polygon
 from cagepipe.grasp.plan_file import read_plan
@@ -53,6 +53,17 @@ def run_replay(args: argparse.Namespace) -> int:
     for flag, value in (("--object", args.object), ("--truth", args.truth)):
         if value and args.driver != "mujoco":
             raise PhysicsError(f"{flag} is for the mujoco driver, not {args.driver!r}")
+    if args.object and args.truth:
+        raise PhysicsError(
+            f"--object {args.object} and --truth {args.truth} both give the true object; give one"
+        )
+    if args.polygon and "frames" in (plan := read_plan(args.plan)):
+        T = plan["frames"]["T_base_table"]
+        raise PlanError(
+            f"--polygon {args.polygon}: redundant with {args.plan}'s frames.T_base_table "
+            f"(table origin at {T[0][3]:g}, {T[1][3]:g} mm), which places the plan; drop "
+            "--polygon"
+        )
     truth = read_polygon(args.object) if args.object else None
     truth_base = None
     if args.truth and truth is None:
