@@ -115,5 +115,6 @@ def _signal_in(exc: BaseException) -> BaseException | None:
 
 
 def _fail(verb: str, message: str) -> int:
-    print(f"cagepipe {verb}: error: {one_line(message)}", file=sys.stderr)
+    prog = "cagepipe" if verb == "?" else f"cagepipe {verb}"
+    print(f"{prog}: error: {one_line(message)}", file=sys.stderr)
     return EXIT_BAD_INPUT
