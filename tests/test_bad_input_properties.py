@@ -127,6 +127,7 @@ _FIELDS = {"--nb": "n_b_boxes", "--extent": "extent_mm", "--target": "target"}
     radius=st.floats(-10, 1e12, allow_nan=False),
     extent=st.one_of(st.floats(1e-12, 1e12), st.just(float("inf"))),
 )
+@pytest.mark.filterwarnings("error")  # a cast that overflows is a meaningless verdict
 def test_any_cage_numbers_end_in_a_verdict_or_one_error(w, radius, extent, out, capsys, tmp_path):
     polygon = tmp_path / "square.json"
     polygon.write_text(json.dumps(SQUARE))

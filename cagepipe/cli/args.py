@@ -56,11 +56,18 @@ POSITIVE = number(1, COUNT_MAX, integral=True)
 """An argparse type: a count of at least one, 1..10⁹."""
 
 
+LENGTH_MAX_MM = 1e6
+"""Longest length a formation flag takes (1 km): beyond it, finger offsets on the C-space
+lattice overflow its integers."""
+
+
 def positive_pair(text: str) -> tuple[float, float]:
-    """'A,B' of two finite numbers > 0 (a formation's w and h, mm)."""
+    """'A,B' of two lengths in (0, `LENGTH_MAX_MM`] (a formation's w and h, mm)."""
     a, b = pair(text)
-    if not (math.isfinite(a) and math.isfinite(b) and a > 0 and b > 0):
-        raise argparse.ArgumentTypeError(f"{text} is out of range; valid: w,h finite > 0 mm")
+    if not all(0 < v <= LENGTH_MAX_MM for v in (a, b)):  # also refuses NaN
+        raise argparse.ArgumentTypeError(
+            f"{text} is out of range; valid: w,h > 0 and <= {LENGTH_MAX_MM:g} mm"
+        )
     return a, b
 
 

@@ -10,6 +10,7 @@ from cagepipe.caging.certify import certify_verdict
 from cagepipe.caging.cspace import offline_map
 from cagepipe.caging.regions import cage_test
 from cagepipe.cli.args import (
+    LENGTH_MAX_MM,
     add_grid_arguments,
     grid_options,
     number,
@@ -124,7 +125,7 @@ def _add_cage(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--finger-radius",
-        type=number(0, unit="mm"),
+        type=number(0, LENGTH_MAX_MM, unit="mm"),
         default=0.0,
         metavar="R",
         help="finger radius r_f in mm (default 0: point fingers)",
