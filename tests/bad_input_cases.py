@@ -226,7 +226,7 @@ CASES = {
     "cage-formation-nan": ("cage --polygon {i}/square.json --formation nan,50", "--formation"),
     "cage-finger-radius-nan": (
         "cage --polygon {i}/square.json --formation 60,50 --finger-radius nan",
-        r"--finger-radius: nan is out of range; valid: a finite number >= 0 mm",
+        r"--finger-radius: nan is out of range; valid: a finite number 0\.\.1e\+06 mm",
     ),
     "cage-grid-not-integral": (
         "cage --polygon {i}/square.json --formation 60,50 --grid 60.5,60,24",
