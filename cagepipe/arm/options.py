@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, field, fields, is_dataclass
 
 from cagepipe.arm.trajectory import MotionLimits
+from cagepipe.errors import CagepipeError, ConfigError
 from cagepipe.options import require
 from cagepipe.physics.pick import PhysicsSettings
 
@@ -76,6 +77,14 @@ class ReplayOptions:
         rate = self.control_rate_hz
         require(math.isfinite(rate) and rate > 0, "replay.control_rate_hz", rate, "> 0 Hz")
         require(isinstance(self.physics, dict), "replay.physics", self.physics, "a mapping")
+        v = self.velocity_scale
+        require(0 < v <= 1, "replay.velocity_scale", v, "0 < velocity_scale <= 1")
+        a = self.acceleration_rad_s2
+        require(a > 0, "replay.acceleration_rad_s2", a, "> 0 rad/s²")
+        try:
+            PhysicsSettings.from_mapping(self.physics)
+        except CagepipeError as exc:
+            raise ConfigError(f"replay.physics: {exc}") from None
         self.settings()
 
     def settings(self):

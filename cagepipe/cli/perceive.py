@@ -19,7 +19,12 @@ from cagepipe.sensing.polygon_file import write_polygon_file
 def run_perceive(args: argparse.Namespace) -> int:
     """`cagepipe perceive`: the target polygon of a capture, in the arm base frame."""
     topics = Topics(pointcloud=args.topic) if args.topic else Topics()
-    capture = read_capture(args.capture, topics=topics, calibration=args.calibration)
+    capture = read_capture(
+        args.capture,
+        topics=topics,
+        calibration=args.calibration,
+        cloud_topic_required=args.topic is not None,
+    )
     options = from_section(
         PerceptionOptions,
         section_from_json(args.options, name="capture"),

@@ -8,8 +8,9 @@ import numpy as np
 import yaml
 from scipy.spatial.transform import Rotation
 
-from cagepipe.errors import InputFileError
+from cagepipe.errors import InputFileError, one_line
 from cagepipe.files import read_text
+from cagepipe.geometry.rigid import quaternion_rotation
 
 
 def read_calibration(path: str | Path) -> tuple[str, str, np.ndarray]:
@@ -22,22 +23,19 @@ def read_calibration(path: str | Path) -> tuple[str, str, np.ndarray]:
     try:
         obj = yaml.safe_load(read_text(path))
     except yaml.YAMLError as exc:
-        raise InputFileError(f"{path}: not valid YAML ({exc})") from None
+        raise InputFileError(f"{path}: not valid YAML ({one_line(exc)})") from None
     keys = ("parent_frame", "child_frame", "translation_m", "rotation_xyzw")
     if not isinstance(obj, dict) or any(k not in obj for k in keys):
         raise InputFileError(f"{path}: a calibration needs the keys {', '.join(keys)}")
     try:
         t = np.asarray(obj["translation_m"], dtype=np.float64).reshape(3)
-        q = np.asarray(obj["rotation_xyzw"], dtype=np.float64).reshape(4)
-        if not np.all(np.isfinite(t)) or not np.isfinite(q).all() or np.linalg.norm(q) < 1e-9:
-            raise ValueError("not finite or zero quaternion")
+        if not np.all(np.isfinite(t)):
+            raise ValueError("not finite")
     except (TypeError, ValueError) as exc:
-        raise InputFileError(
-            f"{path}: translation_m must be 3 numbers and rotation_xyzw a "
-            f"non-zero quaternion of 4 ({exc})"
-        ) from None
+        raise InputFileError(f"{path}: translation_m must be 3 finite numbers ({exc})") from None
+    frame = f"{path}: rotation_xyzw of frame {obj['child_frame']} in {obj['parent_frame']}"
     T = np.eye(4)
-    T[:3, :3] = Rotation.from_quat(q).as_matrix()
+    T[:3, :3] = quaternion_rotation(obj["rotation_xyzw"], frame=frame)
     T[:3, 3] = t * 1000.0
     return str(obj["parent_frame"]), str(obj["child_frame"]), T
 

@@ -17,10 +17,10 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 from mcap_ros1.decoder import DecoderFactory as Ros1DecoderFactory
 from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
-from scipy.spatial.transform import Rotation
 from zstandard import ZstdError
 
 from cagepipe.errors import CaptureError, InputFileError
+from cagepipe.geometry.rigid import quaternion_rotation
 from cagepipe.sensing import rosbag1
 from cagepipe.sensing.calibration_file import read_calibration
 from cagepipe.sensing.capture_messages import (
@@ -140,7 +140,7 @@ def _frame_from_images(
     return Frame(int(t_ns), xyz_mm.astype(np.float32), intensity, confidence)
 
 
-def _transform(msg) -> tuple[str, str, np.ndarray]:
+def _transform(msg, path: Path) -> tuple[str, str, np.ndarray]:
     """(parent, child, T_parent_child mm) of a TransformStamped or foxglove.FrameTransform."""
     if hasattr(msg, "parent_frame_id"):
         parent, child, tr, rot = (
@@ -152,14 +152,22 @@ def _transform(msg) -> tuple[str, str, np.ndarray]:
     else:
         parent, child = msg.header.frame_id, msg.child_frame_id
         tr, rot = msg.transform.translation, msg.transform.rotation
+    parent, child = parent.lstrip("/"), child.lstrip("/")
     T = np.eye(4)
-    T[:3, :3] = Rotation.from_quat([rot.x, rot.y, rot.z, rot.w]).as_matrix()
+    frame = f"{path}: tf {parent} -> {child}"
+    T[:3, :3] = quaternion_rotation([rot.x, rot.y, rot.z, rot.w], frame=frame)
     T[:3, 3] = np.array([tr.x, tr.y, tr.z]) * 1000.0
-    return parent.lstrip("/"), child.lstrip("/"), T
+    if not np.isfinite(T).all():
+        raise CaptureError(f"{frame}: the translation is not finite")
+    return parent, child, T
 
 
 def read_capture(
-    path: str | Path, *, topics: Topics | None = None, calibration: str | Path | None = None
+    path: str | Path,
+    *,
+    topics: Topics | None = None,
+    calibration: str | Path | None = None,
+    cloud_topic_required: bool = False,
 ) -> Capture:
     """Read an SR4000 capture from an MCAP file, a rosbag2 directory holding one, or a ROS 1
     `.bag` (as `rosbag record` of the ROS 1 `swissranger_camera` driver writes it).
@@ -170,7 +178,8 @@ def read_capture(
     below `sr4000.CONFIDENCE_MIN`. The camera transform
     is the calibration file's when one is given (`read_calibration`), else the `/tf_static`
     transform whose child is the cloud's frame (None when absent); the camera model is the
-    camera info's (the SR4000 default when absent).
+    camera info's (the SR4000 default when absent). With `cloud_topic_required` (a topic the
+    user named), a capture without that point-cloud topic is refused, not read from images.
 
     Raises
     ------
@@ -190,6 +199,11 @@ def read_capture(
     else:
         path = _mcap_file(path)
         available, records, metadata = _read_mcap(path, wanted)
+    if cloud_topic_required and topics.pointcloud not in available:
+        listing = ", ".join(sorted(available)) or "none"
+        raise CaptureError(
+            f"{path}: --topic {topics.pointcloud} is not in the capture; its topics: {listing}"
+        )
     from_images = topics.pointcloud not in available and topics.distance in available
     source = topics.distance if from_images else topics.pointcloud
     if source not in available:
@@ -208,7 +222,7 @@ def read_capture(
     by_time: dict[int, dict[str, object]] = {}
     for topic, t_ns, msg in records:
         if topic == topics.tf:
-            transforms += [_transform(t) for t in getattr(msg, "transforms", [msg])]
+            transforms += [_transform(t, path) for t in getattr(msg, "transforms", [msg])]
         elif topic == topics.camera_info:
             K = np.asarray(msg.k if hasattr(msg, "k") else msg.K).reshape(3, 3)
             camera = CameraModel.from_K(K, msg.width, msg.height)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-from cagepipe.options import require
+from cagepipe.options import require, require_seed
 
 
 @dataclass(frozen=True)
@@ -76,3 +76,4 @@ class PerceptionOptions:
         require(self.min_cluster_px >= 1, f"{c}.min_cluster_px", self.min_cluster_px, ">= 1")
         require(self.target >= 0, f"{c}.target", self.target, ">= 0")
         require(self.min_valid_points >= 1, f"{c}.min_valid_points", self.min_valid_points, ">= 1")
+        require_seed(self.seed, f"{c}.seed")
