@@ -1,8 +1,9 @@
 """Robustness of grasping by caging under SR4000 noise, against a force-closure baseline.
 
 Modules in the order of the experiment: `objects` (the seeded object mix and its file),
-`options` (the settings), `conditions` (the error factors), `trials` (plan and score every
-trial of one object; its docstring describes the experiment), `scoring` (the criteria on
+`options` (the settings), `conditions` (the error factors), `methods` (each method's grasp
+planned on what it sees), `trials` (plan and score every trial of one object; its docstring
+describes the experiment), `scoring` (the criteria on
 the true object, geometric and physics), `summary` (rates, intervals, paired tests, coverage,
 claims), `figures`.
 """

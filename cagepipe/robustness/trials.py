@@ -8,9 +8,10 @@ The experiment, end to end for one object (`run_object`):
 2. What is planned on: the true polygon (oracle, pose), or the polygon perceived from a
    simulated SR4000 capture of `n_frames` frames at the condition's noise scale (shape,
    combined), with perception's own boundary error bound (`sensing.error_bound`).
-3. Each method plans on it. The caging plans are certified as the `plans` stage certifies
-   them (`plan.plan_grasp(..., certify=Refinement())`: the pre-grasp is the proven cage with
-   the largest certified margin): ``caging_optimal`` the one-actuator hand; ``caging_random``
+3. Each method plans on it (`methods.plan_methods`). The caging plans are certified as the
+   `plans` stage certifies them (`plan.plan_grasp(..., certify=Refinement())`: the pre-grasp
+   is the proven cage with the largest certified margin): ``caging_optimal`` the one-actuator
+   hand; ``caging_random``
    the same plan at a configuration drawn uniformly from the certainly-free boxes of its
    proven cage; ``caging_square`` the Fig. 1(d) square hand; ``antipodal`` a parallel-jaw
    antipodal grasp with the same pole fingers (`antipodal`); ``caging_robust`` the plan whose
@@ -33,7 +34,6 @@ polygon's scorer (and the held cages it proved) is made once per capture and han
 
 from __future__ import annotations
 
-import dataclasses
 import time
 import zlib
 from collections.abc import Sequence
@@ -43,18 +43,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from cagepipe.caging.certify import Refinement, exact_clearance, margins
+from cagepipe.caging.certify import Refinement
 from cagepipe.caging.cspace import Grid
-from cagepipe.errors import CagepipeError, CaptureError, InputFileError, PlanError
+from cagepipe.errors import CaptureError, InputFileError
 from cagepipe.files import atomic_path
-from cagepipe.geometry.formation import Hand
 from cagepipe.geometry.polygon import Polygon
-from cagepipe.grasp import certified as certified_selection
-from cagepipe.grasp.antipodal import close_jaws, plan_antipodal
-from cagepipe.grasp.plan import PLANNED, Plan, plan_grasp
-from cagepipe.grasp.robust import RobustPlan, plan_robust
+from cagepipe.grasp.antipodal import close_jaws
 from cagepipe.physics.pick import PhysicsSettings
 from cagepipe.robustness.conditions import Condition, ExecutionDraw, conditions
+from cagepipe.robustness.methods import PlannedGrasp, Seen, plan_methods
 from cagepipe.robustness.objects import TargetObject, read_objects
 from cagepipe.robustness.options import RobustnessOptions
 from cagepipe.robustness.scoring import (
@@ -66,7 +63,6 @@ from cagepipe.robustness.scoring import (
     score_physics,
     true_maps,
 )
-from cagepipe.robustness.wide import widest_opening
 from cagepipe.sensing.error_bound import boundary_error_mm
 from cagepipe.sensing.perception import PerceivedPolygon, PerceptionOptions, perceive, polygon_error
 from cagepipe.sensing.sr4000 import NoiseModel, simulate_capture
@@ -88,150 +84,9 @@ class TrialRecord:
     reason: str
 
 
-@dataclass(frozen=True, eq=False)
-class _Seen:
-    """What the methods plan on: a polygon (None: nothing perceived), its bound, the figures."""
-
-    polygon: Polygon | None
-    bound_mm: float
-    reason: str
-    figures: dict
-
-
-@dataclass(frozen=True, eq=False)
-class _Grasp:
-    """One method's planned grasp: configuration, widths, hand, margin; or the refusal."""
-
-    accepted: bool
-    reason: str
-    q_mm_rad: np.ndarray | None = None
-    width_index: int | None = None
-    pregrasp_width_mm: float = float("nan")
-    grasp_width_mm: float = float("nan")
-    margin_mm: float = float("nan")
-    plan_ms: float = 0.0
-    jaw: object = None  # the antipodal JawGrasp
-    proof: str | None = None  # the certifier's answer (caging plans)
-    opening_limit: str | None = None  # caging_wide: what limits its opening (`wide.Opening`)
-
-
-def _proof(plan: Plan) -> str | None:
-    return certified_selection.plan_fields(plan.candidates, plan.certified_pick)["proof"]
-
-
-def _random_certified(plan: Plan, rng: np.random.Generator) -> tuple[np.ndarray, float]:
-    """(x, y, θ) table frame drawn uniformly (by volume) from the certainly-free boxes of the
-    plan's proven cage, and its combined certified margin (mm, as the plan's clearance)."""
-    region = plan.certified_pick.certificate.region
-    lo, hi = region.partition.extents(region.boxes[region.free])
-    volume = np.prod(hi - lo, axis=1)
-    k = int(rng.choice(len(volume), p=volume / volume.sum()))
-    q = rng.uniform(lo[k], hi[k])
-    q[2] %= 2 * np.pi
-    formation = plan.maps.formation(plan.chosen)
-    m = margins(region, q)
-    exact = float(exact_clearance(plan.maps.local_polygon, formation, q))
-    margin = min(m.translation_mm, formation.reach_mm * np.radians(m.rotation_deg), exact)
-    return q + np.array([*plan.maps.centre_mm, 0.0]), margin
-
-
-def _caging_grasp(plan: Plan | str, hand: Hand, q: np.ndarray | None = None):
-    if isinstance(plan, str):
-        return _Grasp(False, plan)
-    ms = plan.elapsed_ms["total"]
-    if plan.verdict != PLANNED:
-        return _Grasp(False, f"plan rejected: {plan.reason}", plan_ms=ms, proof=_proof(plan))
-    k = int(plan.chosen)
-    q = np.array(plan.pregrasp_mm_rad()) if q is None else q
-    width = float(plan.maps.widths_mm[k])
-    return _Grasp(
-        True, "", q, k, width, plan.squeeze.end_width_mm, plan.configuration.clearance_mm, ms,
-        proof=_proof(plan),
-    )  # fmt: skip
-
-
-def _wide_grasp(optimal: _Grasp, polygon: Polygon, hand: Hand) -> _Grasp:
-    """The optimal plan descending at the widest clear opening (`wide.widest_opening`)."""
-    if not optimal.accepted:
-        return optimal
-    t0 = time.perf_counter()
-    try:
-        opening = widest_opening(polygon, hand, optimal.q_mm_rad, optimal.pregrasp_width_mm)
-    except PlanError as exc:
-        return _Grasp(False, f"caging_wide: {exc}", plan_ms=optimal.plan_ms, proof=optimal.proof)
-    ms = optimal.plan_ms + (time.perf_counter() - t0) * 1e3
-    return dataclasses.replace(
-        optimal, pregrasp_width_mm=opening.width_mm, plan_ms=ms, opening_limit=opening.limited_by
-    )
-
-
-def _robust_grasp(plan: RobustPlan | str) -> _Grasp:
-    if isinstance(plan, str):
-        return _Grasp(False, plan)
-    proof = None if plan.certificate is None else plan.certificate.proof
-    if plan.verdict != PLANNED:
-        return _Grasp(False, plan.reason, plan_ms=plan.elapsed_ms, proof=proof)
-    m = plan.margins
-    reach = plan.hand.formation(plan.pregrasp_width_mm).reach_mm
-    margin = min(m.translation_mm, reach * np.radians(m.rotation_deg))
-    return _Grasp(
-        True, "", plan.pregrasp_mm_rad, plan.chosen, plan.pregrasp_width_mm,
-        plan.grasp_width_mm, margin, plan.elapsed_ms, proof=proof,
-    )  # fmt: skip
-
-
-def _plans(seen: _Seen, options: RobustnessOptions, grid: Grid, rng) -> dict[str, _Grasp]:
-    """Every method's grasp planned on `seen` (one capture, one polygon)."""
-    hand, square, jaw = options.hand, options.square_hand, options.jaw
-    if seen.polygon is None:
-        return {m: _Grasp(False, f"perception: {seen.reason}") for m in METHODS}
-    kw = {"grid": grid, "width_step_mm": options.width_step_mm, "n_b": options.n_b}
-    made: dict[str, Plan | RobustPlan | str] = {}
-    for name, h in (("optimal", hand), ("square", square)):
-        try:
-            made[name] = plan_grasp(seen.polygon, h, **kw, certify=Refinement())
-        except CagepipeError as exc:
-            made[name] = f"planning: {exc}"
-    if np.isfinite(seen.bound_mm):
-        made["robust"] = plan_robust(
-            seen.polygon, hand, seen.bound_mm, **kw, refinement=Refinement()
-        )
-    else:
-        made["robust"] = "perception gave no error bound (fewer than two frames)"
-    out = {
-        "caging_optimal": _caging_grasp(made["optimal"], hand),
-        "caging_square": _caging_grasp(made["square"], square),
-        "caging_robust": _robust_grasp(made["robust"]),
-    }
-    out["caging_wide"] = _wide_grasp(out["caging_optimal"], seen.polygon, hand)
-    opt = made["optimal"]
-    if isinstance(opt, Plan) and opt.verdict == PLANNED:
-        q, margin = _random_certified(opt, rng)
-        random = _caging_grasp(opt, hand, q)
-        out["caging_random"] = _Grasp(**{**vars(random), "margin_mm": margin})
-    else:
-        out["caging_random"] = out["caging_optimal"]
-    t0 = time.perf_counter()
-    planned = plan_antipodal(
-        seen.polygon,
-        jaw,
-        theta_step_deg=options.antipodal_theta_step_deg,
-        offset_step_mm=options.antipodal_offset_step_mm,
-    )
-    ms = (time.perf_counter() - t0) * 1e3
-    if planned.planned:
-        g = planned.grasp
-        q = np.array([g.x_mm, g.y_mm, g.theta_rad])
-        margin = float(np.degrees(planned.closing.margin_rad))
-        out["antipodal"] = _Grasp(True, "", q, None, g.opening_mm, jaw.width_min_mm, margin, ms, g)
-    else:
-        out["antipodal"] = _Grasp(False, planned.reason, plan_ms=ms)
-    return out
-
-
-def _see(obj, pose, truth, condition: Condition, seed: int, options) -> _Seen:
+def _see(obj, pose, truth, condition: Condition, seed: int, options) -> Seen:
     if condition.noise is None:
-        return _Seen(truth, 0.0, "", {})
+        return Seen(truth, 0.0, "", {})
     t0 = time.perf_counter()
     capture = simulate_capture(
         obj.polygon,
@@ -253,7 +108,7 @@ def _see(obj, pose, truth, condition: Condition, seed: int, options) -> _Seen:
         "perceived": seen.verdict == "target",
     }
     if seen.verdict != "target":
-        return _Seen(None, np.nan, seen.reason, figures)
+        return Seen(None, np.nan, seen.reason, figures)
     bound = seen.quality.get("error_bound_mm")
     bound = np.nan if bound is None else float(bound)
     figures |= polygon_error(seen.polygon, truth)
@@ -261,7 +116,7 @@ def _see(obj, pose, truth, condition: Condition, seed: int, options) -> _Seen:
         "boundary_error_mm": boundary_error_mm(seen.polygon, truth),
         "error_bound_mm": bound,
     }
-    return _Seen(seen.polygon, bound, "", figures)
+    return Seen(seen.polygon, bound, "", figures)
 
 
 def run_object(
@@ -290,13 +145,13 @@ def run_object(
         capture_seed = int(draw.integers(2**31))
         truth = obj.polygon.transformed(*pose)
         settings_c = PhysicsSettings(object_height_mm=obj.height_mm)
-        cache: dict[float | None, tuple[_Seen, dict[str, _Grasp]]] = {}
+        cache: dict[float | None, tuple[Seen, dict[str, PlannedGrasp]]] = {}
         true_cages = {}
         for condition in conditions(options):
             if condition.noise not in cache:
                 seen = _see(obj, pose, truth, condition, capture_seed, options)
                 rng = np.random.default_rng([options.seed, base, c, 1])
-                cache[condition.noise] = (seen, _plans(seen, options, grid, rng))
+                cache[condition.noise] = (seen, plan_methods(seen, options, grid, rng))
                 if condition.noise is None:
                     true_cages = _true_cages(truth, options, grid)
             seen, grasps = cache[condition.noise]
@@ -352,7 +207,7 @@ def _true_cages(truth: Polygon, options, grid) -> dict:
     }
 
 
-def _trial(method, grasp: _Grasp, truth, error, hand, true_cages, options, model, settings):
+def _trial(method, grasp: PlannedGrasp, truth, error, hand, true_cages, options, model, settings):
     """(row, failure record or None) of one method's grasp executed with `error`."""
     row = dict.fromkeys(CRITERIA, None)
     row |= {
