@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from cagepipe.arm.drivers.sim import SimDriver
-from cagepipe.arm.katana import LOWER_RAD, UPPER_RAD, Katana, TopDownPose, pose_error
+from cagepipe.arm.joint_limits import LOWER_RAD, UPPER_RAD
+from cagepipe.arm.katana import Katana, TopDownPose, pose_error
 from cagepipe.arm.trajectory import GraspTask, grasp_trajectory
 from cagepipe.errors import KinematicsError
 

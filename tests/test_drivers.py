@@ -20,15 +20,8 @@ from cagepipe.arm.drivers.ros2 import (
     Ros2Driver,
 )
 from cagepipe.arm.drivers.sim import SimDriver
-from cagepipe.arm.katana import (
-    ENCODER_COUNTS_PER_REV,
-    JOINT_NAMES,
-    UPPER_RAD,
-    VELOCITY_RAD_S,
-    Katana,
-    TopDownPose,
-    pose_error,
-)
+from cagepipe.arm.joint_limits import ENCODER_COUNTS_PER_REV, JOINT_NAMES, UPPER_RAD, VELOCITY_RAD_S
+from cagepipe.arm.katana import Katana, TopDownPose, pose_error
 from cagepipe.arm.trajectory import GraspTask, grasp_trajectory
 from cagepipe.errors import KinematicsError
 from cagepipe.geometry.formation import Hand

@@ -5,18 +5,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cagepipe.arm.katana import (
+from cagepipe.arm.joint_limits import (
     JOINT_NAMES,
-    LINK_NAMES,
     LOWER_RAD,
     UPPER_RAD,
     VELOCITY_RAD_S,
-    Katana,
-    TopDownPose,
-    UrdfArm,
     check_limits,
-    pose_error,
 )
+from cagepipe.arm.katana import LINK_NAMES, Katana, TopDownPose, pose_error
+from cagepipe.arm.urdf import UrdfArm
 from cagepipe.errors import InputFileError, KinematicsError
 
 URDF = Path(__file__).resolve().parents[2] / "shared/data/katana/katana_450_6m90a.urdf"

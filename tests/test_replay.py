@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from cagepipe.arm.katana import UrdfArm
 from cagepipe.arm.replay import ReplaySettings, animation, read_plan, replay, to_base
+from cagepipe.arm.urdf import UrdfArm
 from cagepipe.cli import main
 from cagepipe.errors import PlanError
 from cagepipe.geometry.formation import Hand

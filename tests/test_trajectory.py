@@ -3,14 +3,8 @@
 import numpy as np
 import pytest
 
-from cagepipe.arm.katana import (
-    LOWER_RAD,
-    UPPER_RAD,
-    VELOCITY_RAD_S,
-    Katana,
-    TopDownPose,
-    pose_error,
-)
+from cagepipe.arm.joint_limits import LOWER_RAD, UPPER_RAD, VELOCITY_RAD_S
+from cagepipe.arm.katana import Katana, TopDownPose, pose_error
 from cagepipe.arm.trajectory import PHASES, GraspTask, MotionLimits, grasp_trajectory, trapezoid
 from cagepipe.errors import KinematicsError
 

@@ -1,4 +1,5 @@
-"""The Katana 450 6M90A arm: link model, joint limits, forward and top-down inverse kinematics.
+"""The Katana 450 6M90A arm: link model, forward and top-down inverse kinematics (joint limits
+in `cagepipe.arm.joint_limits`, the URDF reader in `cagepipe.arm.urdf`).
 
 Lengths in millimetres, angles in radians, poses as 4 × 4 homogeneous transforms named for
 both frames (`T_base_tool`: tool frame expressed in the arm base frame). The numbers are the
@@ -14,21 +15,13 @@ grasp therefore has link 4 vertical, and the formation yaw is pan + wrist roll.
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from cagepipe.errors import InputFileError, KinematicsError
+from cagepipe.arm.joint_limits import LIMIT_TOL_RAD, LOWER_RAD, UPPER_RAD, position_violations
+from cagepipe.errors import KinematicsError
 
-JOINT_NAMES = (
-    "katana_motor1_pan_joint",
-    "katana_motor2_lift_joint",
-    "katana_motor3_lift_joint",
-    "katana_motor4_lift_joint",
-    "katana_motor5_wrist_roll_joint",
-)
 LINK_NAMES = (
     "katana_base_link",
     "katana_motor1_pan_link",
@@ -38,15 +31,10 @@ LINK_NAMES = (
     "katana_motor5_wrist_roll_link",
     "cagepipe_hand_tool_frame",
 )
-LOWER_RAD = np.array([-3.025528, -0.135228, -2.221804, -2.033309, -2.993240])
-UPPER_RAD = np.array([2.891097, 2.168572, 2.054223, 1.876133, 2.870985])
-VELOCITY_RAD_S = np.array([2.208932, 1.190799, 1.190799, 2.208932, 2.208932])
-ENCODER_COUNTS_PER_REV = np.array([51200, 94976, 94976, 51200, 51200])
 BASE_HEIGHT_MM = 201.5
 UPPER_ARM_MM = 190.0
 FOREARM_MM = 139.0
 WRIST_MM = 147.3
-_LIMIT_TOL_RAD = 1e-9
 
 
 def _rot_x(a: np.ndarray) -> np.ndarray:
@@ -76,75 +64,6 @@ def _translate(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> np.ndarray:
 def _wrap(a):
     """Angle(s) wrapped to [-π, π)."""
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
-
-
-@dataclass(frozen=True)
-class JointViolation:
-    """A joint value outside its limit.
-
-    Attributes
-    ----------
-    joint : str
-        katana_driver joint name.
-    kind : str
-        "position" (rad) or "velocity" (rad/s).
-    value, limit, excess : float
-        The offending value, the limit it passes, and by how much (> 0).
-    """
-
-    joint: str
-    kind: str
-    value: float
-    limit: float
-    excess: float
-
-    def describe(self) -> str:
-        """One phrase naming the joint and by how much it is out."""
-        unit = "rad" if self.kind == "position" else "rad/s"
-        if self.kind == "velocity":
-            return (
-                f"{self.joint} velocity {self.value:.4f} {unit} exceeds its limit "
-                f"{self.limit:.4f} {unit} by {self.excess:.4f} {unit}"
-            )
-        side = "above its upper" if self.value > self.limit else "below its lower"
-        return (
-            f"{self.joint} = {self.value:.4f} {unit} is {self.excess:.4f} {unit} {side} "
-            f"limit {self.limit:.4f} {unit}"
-        )
-
-
-def position_violations(q_rad) -> list[JointViolation]:
-    """Every joint of one configuration q (5,) outside [LOWER_RAD, UPPER_RAD]."""
-    q = np.asarray(q_rad, dtype=np.float64)
-    out = []
-    for k, name in enumerate(JOINT_NAMES):
-        if q[k] > UPPER_RAD[k] + _LIMIT_TOL_RAD:
-            out.append(JointViolation(name, "position", q[k], UPPER_RAD[k], q[k] - UPPER_RAD[k]))
-        elif q[k] < LOWER_RAD[k] - _LIMIT_TOL_RAD:
-            out.append(JointViolation(name, "position", q[k], LOWER_RAD[k], LOWER_RAD[k] - q[k]))
-    return out
-
-
-def velocity_violations(qd_rad_s) -> list[JointViolation]:
-    """Every joint of one velocity vector qd (5,) faster than VELOCITY_RAD_S."""
-    qd = np.asarray(qd_rad_s, dtype=np.float64)
-    return [
-        JointViolation(name, "velocity", qd[k], VELOCITY_RAD_S[k], abs(qd[k]) - VELOCITY_RAD_S[k])
-        for k, name in enumerate(JOINT_NAMES)
-        if abs(qd[k]) > VELOCITY_RAD_S[k] + _LIMIT_TOL_RAD
-    ]
-
-
-def check_limits(q_rad, qd_rad_s=None) -> None:
-    """Raise KinematicsError naming every joint outside its position (or velocity) limit."""
-    q = np.asarray(q_rad, dtype=np.float64)
-    if q.shape != (5,) or not np.all(np.isfinite(q)):
-        raise KinematicsError(f"a Katana configuration is 5 finite joint angles, got {q_rad!r}")
-    bad = position_violations(q)
-    if qd_rad_s is not None:
-        bad += velocity_violations(qd_rad_s)
-    if bad:
-        raise KinematicsError("; ".join(v.describe() for v in bad))
 
 
 @dataclass(frozen=True)
@@ -306,7 +225,7 @@ class Katana:
                         ranks.append((reverse, elbow_down, abs(q5)))
         q = np.array(rows)
         excess = np.maximum(q - UPPER_RAD, 0) + np.maximum(LOWER_RAD - q, 0)
-        valid = np.flatnonzero(np.all(excess <= _LIMIT_TOL_RAD, axis=1))
+        valid = np.flatnonzero(np.all(excess <= LIMIT_TOL_RAD, axis=1))
         if len(valid) == 0:
             best = q[int(np.argmin(excess.sum(axis=1)))]
             detail = "; ".join(v.describe() for v in position_violations(best))
@@ -317,141 +236,3 @@ class Katana:
             distance = np.abs(q[valid] - np.asarray(q_ref_rad, dtype=np.float64)).sum(axis=1)
             return q[valid[int(np.argmin(distance))]]
         return q[min(valid, key=lambda i: ranks[i])]
-
-
-@dataclass(frozen=True)
-class UrdfJoint:
-    """One joint of a URDF chain, lengths in mm.
-
-    Attributes
-    ----------
-    name, parent, child : str
-        Joint and link names.
-    T_parent_joint : (4, 4) float64 ndarray
-        The joint's origin in the parent link frame.
-    axis : (3,) float64 ndarray
-        Rotation axis in the joint frame (unused for fixed joints).
-    revolute : bool
-        True for revolute/continuous joints, False for fixed ones.
-    """
-
-    name: str
-    parent: str
-    child: str
-    T_parent_joint: np.ndarray
-    axis: np.ndarray
-    revolute: bool
-
-
-def _rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    cr, sr, cp, sp, cy, sy = (f(v) for v in (roll, pitch, yaw) for f in (np.cos, np.sin))
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
-
-
-def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
-    x, y, z = axis / np.linalg.norm(axis)
-    c, s, v = np.cos(angle), np.sin(angle), 1 - np.cos(angle)
-    return np.array(
-        [
-            [x * x * v + c, x * y * v - z * s, x * z * v + y * s],
-            [y * x * v + z * s, y * y * v + c, y * z * v - x * s],
-            [z * x * v - y * s, z * y * v + x * s, z * z * v + c],
-        ]
-    )
-
-
-@dataclass(frozen=True)
-class UrdfArm:
-    """A kinematic chain read from a URDF file as data (joints only; lengths in mm).
-
-    Attributes
-    ----------
-    root : str
-        The link no joint has as its child.
-    joints : tuple of UrdfJoint
-        In parent-before-child order.
-    """
-
-    root: str
-    joints: tuple[UrdfJoint, ...]
-
-    @classmethod
-    def load(cls, path: str | Path) -> UrdfArm:
-        """Read the joints of a URDF file; InputFileError if it is not a usable URDF."""
-        try:
-            tree = ET.parse(path)
-        except (OSError, ET.ParseError) as exc:
-            raise InputFileError(f"{path}: cannot read as URDF ({exc})") from None
-        joints = {}
-        for el in tree.getroot().iter("joint"):
-            try:
-                origin = el.find("origin")
-                xyz = [
-                    float(v)
-                    for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()
-                ]
-                rpy = [
-                    float(v)
-                    for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()
-                ]
-                axis_el = el.find("axis")
-                axis = [
-                    float(v)
-                    for v in (axis_el.get("xyz") if axis_el is not None else "1 0 0").split()
-                ]
-                t = np.eye(4)
-                t[:3, :3] = _rpy_matrix(*rpy)
-                t[:3, 3] = np.asarray(xyz) * 1000.0
-                joint = UrdfJoint(
-                    el.get("name"),
-                    el.find("parent").get("link"),
-                    el.find("child").get("link"),
-                    t,
-                    np.asarray(axis, dtype=np.float64),
-                    el.get("type") in ("revolute", "continuous"),
-                )
-            except (AttributeError, TypeError, ValueError) as exc:
-                bad = el.get("name")
-                raise InputFileError(f"{path}: joint {bad!r} is malformed ({exc})") from None
-            joints[joint.child] = joint
-        children = set(joints)
-        parents = {j.parent for j in joints.values()} - children
-        if len(parents) != 1 or not set(JOINT_NAMES) <= {j.name for j in joints.values()}:
-            raise InputFileError(f"{path}: not a single-rooted chain holding the Katana joints")
-        root = parents.pop()
-        ordered, frontier = [], [root]
-        while frontier:
-            link = frontier.pop()
-            kids = [j for j in joints.values() if j.parent == link]
-            ordered += kids
-            frontier += [j.child for j in kids]
-        return cls(root, tuple(ordered))
-
-    def path_to(self, link: str) -> tuple[str, ...]:
-        """Link names from the root down to `link`."""
-        parent = {j.child: j.parent for j in self.joints}
-        if link != self.root and link not in parent:
-            raise InputFileError(f"URDF has no link {link!r}")
-        path = [link]
-        while path[-1] != self.root:
-            path.append(parent[path[-1]])
-        return tuple(reversed(path))
-
-    def link_frames(self, q_rad) -> dict[str, np.ndarray]:
-        """T_base_link (4, 4) mm for every link, with the Katana joints at q (5,), others 0."""
-        values = dict(zip(JOINT_NAMES, np.asarray(q_rad, dtype=np.float64), strict=True))
-        frames = {self.root: np.eye(4)}
-        for j in self.joints:
-            t = frames[j.parent] @ j.T_parent_joint
-            if j.revolute:
-                motion = np.eye(4)
-                motion[:3, :3] = _axis_angle(j.axis, values.get(j.name, 0.0))
-                t = t @ motion
-            frames[j.child] = t
-        return frames

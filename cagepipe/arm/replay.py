@@ -19,8 +19,9 @@ from cagepipe.arm.drivers.mujoco import MujocoDriver, PhysicsExecution
 from cagepipe.arm.drivers.ros1 import Ros1Driver
 from cagepipe.arm.drivers.ros2 import Ros2Driver
 from cagepipe.arm.drivers.sim import SimDriver
-from cagepipe.arm.katana import LINK_NAMES, Katana, TopDownPose, UrdfArm, pose_error
+from cagepipe.arm.katana import LINK_NAMES, Katana, TopDownPose, pose_error
 from cagepipe.arm.trajectory import GraspTask, MotionLimits, Trajectory, grasp_trajectory
+from cagepipe.arm.urdf import UrdfArm
 from cagepipe.errors import InputFileError, KinematicsError, PlanError
 from cagepipe.files import read_json, write_json
 from cagepipe.geometry.formation import Hand

@@ -17,7 +17,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from cagepipe.arm.katana import VELOCITY_RAD_S, Katana, TopDownPose, check_limits
+from cagepipe.arm.joint_limits import VELOCITY_RAD_S, check_limits
+from cagepipe.arm.katana import Katana, TopDownPose
 from cagepipe.errors import KinematicsError
 from cagepipe.physics.hand_path import Phase
 

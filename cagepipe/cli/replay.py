@@ -10,9 +10,10 @@ from pathlib import Path
 
 from cagepipe import viz
 from cagepipe.arm.drivers import DRIVER_NAMES
-from cagepipe.arm.katana import JOINT_NAMES, UrdfArm
+from cagepipe.arm.joint_limits import JOINT_NAMES
 from cagepipe.arm.options import ReplayOptions
 from cagepipe.arm.replay import animation, replay
+from cagepipe.arm.urdf import UrdfArm
 from cagepipe.cli.args import add_options_argument, triple_float
 from cagepipe.errors import PhysicsError
 from cagepipe.files import current_output_set

@@ -15,7 +15,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from cagepipe.arm.katana import JOINT_NAMES, LOWER_RAD, UPPER_RAD, VELOCITY_RAD_S
+from cagepipe.arm.joint_limits import JOINT_NAMES, LOWER_RAD, UPPER_RAD, VELOCITY_RAD_S
 from cagepipe.arm.trajectory import Trajectory
 
 _TOL = 1e-9

@@ -20,7 +20,7 @@ from typing import ClassVar
 import numpy as np
 
 from cagepipe.arm.drivers import Execution, KatanaDriver, limit_violations
-from cagepipe.arm.katana import JOINT_NAMES
+from cagepipe.arm.joint_limits import JOINT_NAMES
 from cagepipe.arm.trajectory import Trajectory
 from cagepipe.geometry.formation import Hand
 

@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from cagepipe.arm.drivers import Execution, KatanaDriver, limit_violations
-from cagepipe.arm.katana import ENCODER_COUNTS_PER_REV, JOINT_NAMES, VELOCITY_RAD_S
+from cagepipe.arm.joint_limits import ENCODER_COUNTS_PER_REV, JOINT_NAMES, VELOCITY_RAD_S
 from cagepipe.arm.trajectory import Trajectory
 from cagepipe.errors import KinematicsError
 from cagepipe.files import atomic_path
