@@ -16,7 +16,8 @@ import dataclasses
 import tempfile
 from pathlib import Path
 
-from cagepipe.arm.replay import ReplaySettings, read_plan, replay
+from cagepipe.arm.replay import read_plan, replay
+from cagepipe.arm.replay_settings import ReplaySettings
 from cagepipe.cli import main as cli
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.sensing.mcap_io import read_capture

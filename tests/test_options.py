@@ -86,7 +86,7 @@ def test_the_shipped_config_section_builds_its_options(section):
         ("plan", {"width_step": 2.0}, r"plan\.width_step: unknown key; valid: .*width_step_mm"),
         ("plan", {"width_step_mm": 0}, r"plan\.width_step_mm = 0\.0 is out of range; valid: > 0"),
         ("hand", {"finger_radius_mm": float("nan")}, r"hand\.finger_radius_mm: .*finite"),
-        ("hand", {"finger_radius_mm": -1}, r"hand: finger radius must be >= 0 mm, got -1"),
+        ("hand", {"finger_radius_mm": -1}, r"hand: finger_radius_mm must be >= 0 mm, got -1"),
         ("hand", {"width_min_mm": 90}, r"hand: hand width range must satisfy 0 < min < max"),
         ("plan", {"square": "yes"}, r"plan\.square: expected true or false"),
         ("grid", {"n_b_boxes": 2.5}, r"grid\.n_b_boxes: expected an integer"),

@@ -7,7 +7,10 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from cagepipe.arm.replay import ReplaySettings, animation, read_plan, replay, to_base
+from cagepipe.arm.animation import animation
+from cagepipe.arm.frames import to_base
+from cagepipe.arm.replay import read_plan, replay
+from cagepipe.arm.replay_settings import ReplaySettings
 from cagepipe.arm.urdf import UrdfArm
 from cagepipe.cli import main
 from cagepipe.errors import PlanError

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields, is_dataclass
 
+from cagepipe.arm.replay_settings import ReplaySettings
 from cagepipe.arm.trajectory import MotionLimits
 from cagepipe.options import require
 from cagepipe.physics.pick import PhysicsSettings
@@ -79,9 +80,7 @@ class ReplayOptions:
         self.settings()
 
     def settings(self):
-        """The `arm.replay.ReplaySettings` of these options."""
-        from cagepipe.arm.replay import ReplaySettings  # the replay loads every driver
-
+        """The `arm.replay_settings.ReplaySettings` of these options."""
         return ReplaySettings(
             tool_length_mm=self.tool_length_mm,
             grasp_height_mm=self.grasp_height_mm,

@@ -9,10 +9,11 @@ import sys
 from pathlib import Path
 
 from cagepipe import viz
+from cagepipe.arm.animation import animation
 from cagepipe.arm.drivers import DRIVER_NAMES
 from cagepipe.arm.joint_limits import JOINT_NAMES
 from cagepipe.arm.options import ReplayOptions
-from cagepipe.arm.replay import animation, replay
+from cagepipe.arm.replay import replay
 from cagepipe.arm.urdf import UrdfArm
 from cagepipe.cli.args import add_options_argument, triple_float
 from cagepipe.errors import PhysicsError

@@ -131,7 +131,7 @@ class Hand:
         if self.fixed_distance_mm <= 0:
             raise FormationError(f"fixed distance must be > 0 mm, got {self.fixed_distance_mm}")
         if not self.finger_radius_mm >= 0:
-            raise FormationError(f"finger radius must be >= 0 mm, got {self.finger_radius_mm}")
+            raise FormationError(f"finger_radius_mm must be >= 0 mm, got {self.finger_radius_mm}")
 
     def formation(self, width_mm: float) -> Formation:
         """The formation at open width w (mm)."""

@@ -8,8 +8,10 @@ import pytest
 from rerun.chunk import RrdReader
 
 from cagepipe.arm.drivers.mujoco import pregrasp_in_table
+from cagepipe.arm.frames import table_frame
 from cagepipe.arm.katana import Katana
-from cagepipe.arm.replay import ReplaySettings, grasp_task, read_plan, replay, table_frame
+from cagepipe.arm.replay import grasp_task, read_plan, replay
+from cagepipe.arm.replay_settings import ReplaySettings
 from cagepipe.arm.trajectory import grasp_trajectory
 from cagepipe.cli import main
 from cagepipe.errors import PhysicsError
