@@ -10,7 +10,7 @@ required: [version, capture, frame, verdict, point_counts, quality, elapsed_ms]
 properties:
   version:
     description: format version; readers reject other versions
-    const: 1
+    const: 2
   capture:
     description: capture name (file stem)
     type: string
@@ -33,6 +33,18 @@ properties:
     type: array
     minItems: 3
     items: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+  vertex_covariance_mm2:
+    description: >-
+      covariance of each vertex of vertices_base_mm (N × 2 × 2, mm², base frame): the
+      model-based fit's (quality.outline_method refined), or isotropic with standard deviation
+      error_bound_mm / 1.96 (fallback); read it with `sensing.polygon_file.vertex_covariance_mm2`
+    type: array
+    minItems: 3
+    items:
+      type: array
+      minItems: 2
+      maxItems: 2
+      items: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
   pose:
     description: T_base_object (translation on the plate, no rotation) and object height
     type: object
@@ -49,12 +61,12 @@ properties:
     required: [frames, frames_used, valid, plane, above_plane, target]
     additionalProperties: {type: integer, minimum: 0}
   quality:
-    description: plane fit (rms, inlier fraction, tilt, plate z), height spread, enclosing diameter, area, vertices, simplification error, pixel footprint, inside density, error bound (error_bound_mm, frame_residual_rms_mm, fused_sigma_mm, bound_frames)
+    description: plane fit (rms, inlier fraction, tilt, plate z), height spread, enclosing diameter, area, vertices, simplification error, pixel footprint, inside density, outline_method (refined | fallback) with outline_fallback_reason, error_bound_mm (calibrated bound of the refined outline, or the fused top view's bound with frame_residual_rms_mm, fused_sigma_mm, bound_frames), the fit's figures (fit_reduced_chi2, fit_pixels, fit_evaluations, fit_range_bias_mm) and, for simulated captures, boundary_p95_perceived_to_true_mm and boundary_p95_true_to_perceived_mm
     type: object
   elapsed_ms:
     description: perception time of the capture
     type: number
 allOf:
   - if: {properties: {verdict: {const: target}}}
-    then: {required: [vertices, vertices_base_mm, pose]}
+    then: {required: [vertices, vertices_base_mm, vertex_covariance_mm2, pose]}
     else: {required: [reason]}

@@ -25,11 +25,13 @@ from cagepipe.errors import PolygonError
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.sensing.error_bound import error_bound
 from cagepipe.sensing.frame_segmentation import FrameResult, frame_results, plane_quality
+from cagepipe.sensing.outline_error import calibrated_bound_mm, two_way_boundary_p95_mm
+from cagepipe.sensing.outline_fit import RefinedOutline, RefinementError, refine_outline
 from cagepipe.sensing.perception_options import PerceptionOptions
 from cagepipe.sensing.sr4000 import Capture
 from cagepipe.sensing.top_view import TopView, frame_outlines, fuse_top_view, trace_outline
 
-POLYGON_FORMAT_VERSION = 1
+POLYGON_FORMAT_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -52,9 +54,14 @@ class PerceivedPolygon:
     mask_origin_mm : (2,) float64 ndarray or None
     frames : tuple of FrameResult
     quality : dict
-        Figures that say how much to trust the result.
+        Figures that say how much to trust the result; `outline_method` is "refined" (the
+        model-based fit, `outline_fit`) or "fallback" (the fused top view's outline, with
+        `outline_fallback_reason`).
     elapsed_ms : float
         Perception time of the whole capture.
+    vertex_covariance_mm2 : (N, 2, 2) float64 ndarray or None
+        Covariance of each polygon vertex (base frame, mm²): the fit's, or for the fallback
+        an isotropic one of standard deviation error_bound_mm / 1.96.
     """
 
     verdict: str
@@ -67,6 +74,7 @@ class PerceivedPolygon:
     frames: tuple[FrameResult, ...]
     quality: dict = field(default_factory=dict)
     elapsed_ms: float = 0.0
+    vertex_covariance_mm2: np.ndarray | None = None
 
     def to_json(self, *, capture: str, base_frame: str) -> dict:
         """The `results/polygons/{capture}.json` object (schema polygon.schema.yaml)."""
@@ -89,6 +97,7 @@ class PerceivedPolygon:
                 "principal_axis_rad": round(float(th), 6),
             }
             out["vertices_base_mm"] = self.polygon.vertices_mm.round(3).tolist()
+            out["vertex_covariance_mm2"] = self.vertex_covariance_mm2.round(6).tolist()
         else:
             out["reason"] = self.reason
         out["point_counts"] = {
@@ -163,13 +172,29 @@ def perceive(capture: Capture, *, options: PerceptionOptions | None = None) -> P
     reason = target_verdict(polygon, vertices, contour, view, used, quality, options)
     if reason is not None:
         return _no_target(reason, frames, quality, t0)
-    bound = error_bound(
-        polygon,
-        frame_outlines(capture, used, options),
-        simplification_mm=quality["simplification_mm"],
-        cell_mm=options.cell_mm,
-    )
-    quality |= bound.to_json()
+    height = float(np.median([f.top_height_mm for f in used]))
+    try:
+        if not options.refine_outline:
+            raise RefinementError("refinement switched off (capture.refine_outline)")
+        refined = _refine(capture, frames, polygon, height, quality, options)
+        polygon, height = Polygon(refined.vertices_mm), refined.scene.height_mm
+        covariance = refined.covariance_mm2
+        quality |= {"outline_method": "refined", "error_bound_mm": _round(
+            calibrated_bound_mm(refined.vertices_mm, refined.covariance_mm2))}  # fmt: skip
+    except (RefinementError, PolygonError) as exc:
+        bound = error_bound(
+            polygon,
+            frame_outlines(capture, used, options),
+            simplification_mm=quality["simplification_mm"],
+            cell_mm=options.cell_mm,
+        )
+        quality |= bound.to_json()
+        quality |= {"outline_method": "fallback", "outline_fallback_reason": str(exc)}
+        sigma = (bound.bound_mm if np.isfinite(bound.bound_mm) else quality["simplification_mm"]
+                 + options.cell_mm) / 1.96  # fmt: skip
+        covariance = np.tile(np.eye(2) * sigma**2, (len(polygon.vertices_mm), 1, 1))
+    if capture.truth is not None:
+        quality |= two_way_boundary_p95_mm(polygon, Polygon(capture.truth.polygon_table_mm))
     centroid = np.array(polygon.geometry.centroid.coords[0])
     m = cv2.moments(view.mask, binaryImage=True)
     theta = 0.5 * np.arctan2(2 * m["mu11"], m["mu20"] - m["mu02"])
@@ -178,13 +203,40 @@ def perceive(capture: Capture, *, options: PerceptionOptions | None = None) -> P
         None,
         polygon,
         np.array([centroid[0], centroid[1], theta]),
-        float(np.median([f.top_height_mm for f in used])),
+        height,
         view.mask.T.astype(bool),
         view.origin_mm,
         tuple(frames),
         quality,
         (time.perf_counter() - t0) * 1e3,
+        covariance,
     )
+
+
+def _refine(
+    capture: Capture, frames, polygon: Polygon, height_mm: float, quality: dict, options
+) -> RefinedOutline:
+    """The model-based outline (`outline_fit.refine_outline`) from the fused top view's; adds
+    the fit's figures to `quality`."""
+    indices = [i for i, f in enumerate(frames) if f.reason is None]
+    target = np.any([frames[i].target for i in indices], axis=0)
+    refined = refine_outline(
+        capture,
+        indices,
+        target,
+        polygon.vertices_mm,
+        height_mm,
+        pixel_side_mm=float(np.sqrt(quality["pixel_footprint_mm2"])),
+        plate_z_mm=options.plate_z_mm,
+    )
+    quality |= {
+        "fit_reduced_chi2": _round(refined.reduced_chi2),
+        "fit_pixels": refined.n_pixels,
+        "fit_evaluations": refined.n_evaluations,
+        "fit_range_bias_mm": _round(refined.scene.bias_mm),
+        "n_vertices": len(refined.vertices_mm),
+    }
+    return refined
 
 
 def target_verdict(

@@ -43,6 +43,9 @@ class PerceptionOptions:
     calibrate_range : bool
         Scale each cloud about the camera centre so that its fitted plate lies at
         `plate_z_mm` (removes the absolute range error); False keeps the cloud as measured.
+    refine_outline : bool
+        Refine the fused top view's outline with the sensor's forward model (`outline_fit`);
+        False keeps the top view's outline (named "fallback" in the polygon's quality).
     """
 
     plane_tolerance_mm: float = 12.0
@@ -58,6 +61,7 @@ class PerceptionOptions:
     seed: int = 0
     plate_z_mm: float = 0.0
     calibrate_range: bool = True
+    refine_outline: bool = True
 
     WORKFLOW_KEYS: ClassVar[tuple[str, ...]] = (
         "recordings_dir",

@@ -8,7 +8,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from cagepipe import schemas
+from cagepipe.errors import InputFileError
 from cagepipe.files import write_json
 
 
@@ -25,3 +28,18 @@ def write_polygon_file(path: str | Path, content: dict) -> None:
 def check_polygon_file(obj: object, *, source: str) -> dict:
     """`obj` when it is a valid perceived polygon; else InputFileError naming `source`."""
     return schemas.check(obj, "polygon", source=source)
+
+
+def vertex_covariance_mm2(content: dict) -> np.ndarray:
+    """(N, 2, 2) float64 covariance (mm², base frame) of the vertices `vertices_base_mm` of a
+    checked perceived polygon file's content, in their order."""
+    if content.get("verdict") != "target":
+        raise InputFileError(f"perceived polygon {content.get('capture')!r} has no target")
+    cov = np.asarray(content["vertex_covariance_mm2"], dtype=np.float64)
+    n = len(content["vertices_base_mm"])
+    if cov.shape != (n, 2, 2):
+        raise InputFileError(
+            f"perceived polygon {content.get('capture')!r}: vertex_covariance_mm2 has shape "
+            f"{cov.shape}, expected ({n}, 2, 2) (one 2 × 2 block per vertex)"
+        )
+    return cov

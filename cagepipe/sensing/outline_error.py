@@ -1,0 +1,57 @@
+"""The boundary error of a refined outline: the calibrated bound from the vertices' covariances,
+and (for simulated captures) the measured error in both directions.
+
+A boundary point at parameter t of edge (a, b) has the normal standard error
+σ² = (1 − t)² nᵀΣₐn + t² nᵀΣ_b n (the vertices' covariances, n the edge normal). The bound
+stands for the 95th percentile of the boundary error (perceived → true) and is calibrated:
+
+    bound_mm = MODEL_MM + Z95 · σ₉₅
+
+σ₉₅ is the 95th percentile of σ along the boundary; MODEL_MM is the forward model's own error
+(sub-pixel coverage ramps against the sensor's footprint, walls, quantisation), measured on
+simulated captures of the benchmark sweep (`benchmarks/perception_accuracy.py --calibration`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cagepipe.geometry.polygon import Polygon
+from cagepipe.sensing.outline_accuracy import SAMPLE_MM, boundary_error_mm
+
+MODEL_MM = 0.35
+"""The forward model's own boundary error (95th percentile, mm), from the calibration sweep."""
+Z95 = 1.96
+"""Normal quantile of a two-sided 95 % interval."""
+
+
+def boundary_sigma_mm(vertices_mm: np.ndarray, covariance_mm2: np.ndarray) -> np.ndarray:
+    """Normal standard error (mm) of boundary points every SAMPLE_MM along the outline."""
+    a, b = vertices_mm, np.roll(vertices_mm, -1, axis=0)
+    ca, cb = covariance_mm2, np.roll(covariance_mm2, -1, axis=0)
+    out = []
+    for k in range(len(a)):
+        e = b[k] - a[k]
+        length = float(np.linalg.norm(e))
+        if length < 1e-9:
+            continue
+        n = np.array([e[1], -e[0]]) / length
+        t = np.linspace(0.0, 1.0, max(2, int(np.ceil(length / SAMPLE_MM)) + 1))
+        var = (1 - t) ** 2 * (n @ ca[k] @ n) + t**2 * (n @ cb[k] @ n)
+        out.append(np.sqrt(np.maximum(var, 0.0)))
+    return np.concatenate(out)
+
+
+def calibrated_bound_mm(vertices_mm: np.ndarray, covariance_mm2: np.ndarray) -> float:
+    """The bound of the module docstring (mm)."""
+    sigma = boundary_sigma_mm(vertices_mm, covariance_mm2)
+    return float(MODEL_MM + Z95 * np.percentile(sigma, 95))
+
+
+def two_way_boundary_p95_mm(perceived: Polygon, truth: Polygon) -> dict[str, float]:
+    """The 95th percentiles (mm) of perceived → true and of true → perceived boundary distances
+    (a missed thin part shows in the second only)."""
+    return {
+        "boundary_p95_perceived_to_true_mm": round(boundary_error_mm(perceived, truth), 3),
+        "boundary_p95_true_to_perceived_mm": round(boundary_error_mm(truth, perceived), 3),
+    }
