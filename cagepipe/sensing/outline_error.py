@@ -9,7 +9,7 @@ stands for the 95th percentile of the boundary error (perceived → true) and is
 
 σ₉₅ is the 95th percentile of σ along the boundary; MODEL_MM is the forward model's own error
 (sub-pixel coverage ramps against the sensor's footprint, walls, quantisation), measured on
-simulated captures of the benchmark sweep (`benchmarks/perception_accuracy.py --calibration`).
+simulated captures (`benchmarks/perception_refinement.py`).
 """
 
 from __future__ import annotations
@@ -19,8 +19,9 @@ import numpy as np
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.sensing.outline_accuracy import SAMPLE_MM, boundary_error_mm
 
-MODEL_MM = 0.35
-"""The forward model's own boundary error (95th percentile, mm), from the calibration sweep."""
+MODEL_MM = 1.0
+"""The forward model's own boundary error (mm): the 95th percentile over levels 0, 1, 2 of
+(true p95 − Z95 · σ₉₅) on capture 0 of the robustness objects, rounded up."""
 Z95 = 1.96
 """Normal quantile of a two-sided 95 % interval."""
 

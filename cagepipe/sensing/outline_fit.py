@@ -32,7 +32,7 @@ from cagepipe.errors import CagepipeError
 from cagepipe.sensing.sensor_model import PixelRays, SceneParameters, render, signed_distance
 from cagepipe.sensing.sr4000 import RANGE_STEP_MM, Capture
 
-INSERT_MM = 1.0
+INSERT_MM = 2.0
 """The observed contour's largest distance from the outline before a vertex is inserted."""
 REMOVE_MM = 0.2
 """A fitted vertex closer than this (or two standard errors) to its neighbours' chord goes."""
@@ -283,6 +283,27 @@ def _removable(v: np.ndarray, cov: np.ndarray) -> np.ndarray:
     return out
 
 
+def _fit_rounds(rays, obs, v, scene, side_mm: float, sub_mm: float, max_nfev: int):
+    """Fit from `v` (wide to narrow ramps), drop the vertices the fit does not need, refit:
+    (vertices, scene, last least-squares result, covariance, evaluations)."""
+    evaluations = 0
+    for round_ in range(2):
+        problem = _Problem(rays, obs, v, side_mm)
+        x = np.r_[np.zeros(len(v)), scene.height_mm, scene.bias_mm, scene.plate_reflectivity,
+                  scene.object_reflectivity]  # fmt: skip
+        for ramp in RAMPS if round_ == 0 else RAMPS[-1:]:
+            res = problem.fit(x, ramp * sub_mm, max_nfev)
+            x = res.x
+        evaluations += problem.evaluations
+        v, scene = problem.unpack(x)
+        cov = _covariance(res, problem.normals)
+        drop = _removable(v, cov)
+        if round_ == 1 or not drop.any() or len(v) - drop.sum() < 3:
+            break
+        v = v[~drop]
+    return v, scene, res, cov, evaluations
+
+
 def refine_outline(
     capture: Capture,
     frame_indices: list[int],
@@ -331,28 +352,22 @@ def refine_outline(
     z = np.stack([capture.frames[i].xyz_mm[..., 2] for i in frame_indices]).astype(np.float64)
     depth_image, _ = _frame_means(z, DEPTH_FLOOR_MM)
     contour = _coverage_contour(capture, depth_image, scene, plate_z_mm)
-    v = _ccw(_merge_close(_insert_from_contour(v0, contour)))
     sub = pixel_side_mm / rays.dirs.shape[1] ** 0.5
-    evaluations = 0
-    for round_ in range(2):
-        problem = _Problem(rays, obs, v, pixel_side_mm)
-        x = np.r_[np.zeros(len(v)), scene.height_mm, scene.bias_mm, scene.plate_reflectivity,
-                  scene.object_reflectivity]  # fmt: skip
-        ramps = RAMPS if round_ == 0 else RAMPS[-1:]
-        for ramp in ramps:
-            res = problem.fit(x, ramp * sub, max_nfev)
-            x = res.x
-        evaluations += problem.evaluations
-        v, scene = problem.unpack(x)
-        cov = _covariance(res, problem.normals)
-        drop = _removable(v, cov)
-        if round_ == 1 or not drop.any() or len(v) - drop.sum() < 3:
+    inserted = _ccw(_merge_close(_insert_from_contour(v0, contour)))
+    evaluations, reason = 0, ""
+    for start in (inserted, v0):  # the initial outline alone when the inserted one folds
+        v, s, res, cov, n_eval = _fit_rounds(rays, obs, start, scene, pixel_side_mm, sub, max_nfev)
+        evaluations += n_eval
+        geometry = shapely.Polygon(v)
+        if not geometry.is_valid or geometry.area <= 0:
+            reason = "the fitted outline is not a simple polygon"
+        elif not np.all(np.isfinite(cov)):
+            reason = "the fit's covariance is not finite"
+        else:
             break
-        v = v[~drop]
-    geometry = shapely.Polygon(v)
-    if not geometry.is_valid or geometry.area <= 0:
-        raise RefinementError("the fitted outline is not a simple polygon")
-    if not np.all(np.isfinite(cov)):
-        raise RefinementError("the fit's covariance is not finite")
+    else:
+        raise RefinementError(reason)
+    scene = s
+    x = res.x
     dof = max(len(res.fun) - len(x), 1)
     return RefinedOutline(v, cov, scene, float(2 * res.cost / dof), len(obs.pixels), evaluations)

@@ -97,7 +97,7 @@ class PerceivedPolygon:
                 "principal_axis_rad": round(float(th), 6),
             }
             out["vertices_base_mm"] = self.polygon.vertices_mm.round(3).tolist()
-            out["vertex_covariance_mm2"] = self.vertex_covariance_mm2.round(6).tolist()
+            out["vertex_covariance_mm2"] = self.vertex_covariance_mm2.tolist()
         else:
             out["reason"] = self.reason
         out["point_counts"] = {
