@@ -15,6 +15,8 @@ from cagepipe.sensing.perception import perceive
 from cagepipe.sensing.perception_options import PerceptionOptions
 from cagepipe.sensing.polygon_file import write_polygon_file
 
+_PRINTED = ("polygon_area_mm2", "plane_rms_mm", "outline_method", "error_bound_mm")
+
 
 def run_perceive(args: argparse.Namespace) -> int:
     """`cagepipe perceive`: the target polygon of a capture, in the arm base frame."""
@@ -28,6 +30,7 @@ def run_perceive(args: argparse.Namespace) -> int:
         simplify_tolerance_mm=args.simplify_tolerance,
         max_diameter_mm=args.max_diameter,
         plate_z_mm=args.plate_z,
+        refine_outline=False if args.no_refine else None,
     )
     result = perceive(capture, options=options)
     if args.rerun:
@@ -46,7 +49,7 @@ def run_perceive(args: argparse.Namespace) -> int:
             {
                 "capture": capture.name,
                 "n_vertices": len(result.polygon.vertices_mm),
-                **{k: result.quality[k] for k in ("polygon_area_mm2", "plane_rms_mm")},
+                **{k: result.quality.get(k) for k in _PRINTED},
             }
         )
     )
@@ -103,6 +106,11 @@ def _add_perceive(sub: argparse._SubParsersAction) -> None:
         default=None,
         metavar="MM",
         help=f"plate height in the arm base frame (default {d.plate_z_mm:g})",
+    )
+    p.add_argument(
+        "--no-refine",
+        action="store_true",
+        help="keep the fused top view's outline (no model-based refinement)",
     )
     p.add_argument("--rerun", default=None, metavar="R.rrd", help="write a Rerun log here")
     p.set_defaults(handler=run_perceive)
