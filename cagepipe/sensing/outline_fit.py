@@ -32,7 +32,7 @@ from cagepipe.errors import CagepipeError
 from cagepipe.sensing.sensor_model import PixelRays, SceneParameters, render, signed_distance
 from cagepipe.sensing.sr4000 import RANGE_STEP_MM, Capture
 
-INSERT_MM = 2.0
+INSERT_MM = 1.0
 """The observed contour's largest distance from the outline before a vertex is inserted."""
 REMOVE_MM = 0.2
 """A fitted vertex closer than this (or two standard errors) to its neighbours' chord goes."""
@@ -41,6 +41,8 @@ MIN_EDGE_MM = 1.0
 PRIOR_MM = 5.0
 """Standard deviation of a weak prior tying each vertex to its start (makes the tangential
 position of a vertex on a straight edge well-defined)."""
+CORNER_EDGE_PIXELS = 1.5
+"""A fitted edge shorter than this many footprints between longer ones is a cut corner."""
 BAND_PIXELS = 2.0
 """Pixels whose centre lies within this many footprints of the outline enter the fit."""
 DEPTH_FLOOR_MM = RANGE_STEP_MM / np.sqrt(12.0)
@@ -283,6 +285,42 @@ def _removable(v: np.ndarray, cov: np.ndarray) -> np.ndarray:
     return out
 
 
+def _sharpened(v: np.ndarray, short_mm: float) -> np.ndarray:
+    """Each edge shorter than `short_mm` between two longer ones (a corner the initial
+    outline cut) replaced by the vertex where its neighbours' lines meet, when that lies
+    within the edge's length of its midpoint."""
+    out = [p for p in v]
+    k = 0
+    while k < len(out) and len(out) > 3:
+        n = len(out)
+        a, b, c, d = (out[(k + i) % n] for i in range(-1, 3))
+        edge = float(np.linalg.norm(c - b))
+        u, w = b - a, d - c
+        cross = u[0] * w[1] - u[1] * w[0]
+        longer = min(np.linalg.norm(u), np.linalg.norm(w)) > 1.5 * edge
+        if edge < short_mm and longer and abs(cross) > 0.2 * np.linalg.norm(u) * np.linalg.norm(w):
+            s = ((c - a)[0] * w[1] - (c - a)[1] * w[0]) / cross
+            x = a + s * u
+            if np.linalg.norm(x - 0.5 * (b + c)) < edge:
+                out[k % n] = x
+                del out[(k + 1) % n]
+                continue
+        k += 1
+    return np.array(out)
+
+
+def _unfolded(v: np.ndarray) -> np.ndarray | None:
+    """The largest simple piece of a self-intersecting outline (its small loops cut off), as
+    counter-clockwise vertices; None when none has three vertices."""
+    fixed = shapely.make_valid(shapely.Polygon(v))
+    pieces = [g for g in getattr(fixed, "geoms", [fixed]) if g.geom_type == "Polygon"]
+    if not pieces:
+        return None
+    ring = np.asarray(max(pieces, key=lambda g: g.area).exterior.coords)[:-1]
+    ring = _merge_close(ring)
+    return _ccw(ring) if len(ring) >= 3 else None
+
+
 def _fit_rounds(rays, obs, v, scene, side_mm: float, sub_mm: float, max_nfev: int):
     """Fit from `v` (wide to narrow ramps), drop the vertices the fit does not need, refit:
     (vertices, scene, last least-squares result, covariance, evaluations)."""
@@ -298,9 +336,11 @@ def _fit_rounds(rays, obs, v, scene, side_mm: float, sub_mm: float, max_nfev: in
         v, scene = problem.unpack(x)
         cov = _covariance(res, problem.normals)
         drop = _removable(v, cov)
-        if round_ == 1 or not drop.any() or len(v) - drop.sum() < 3:
+        if round_ == 1:
             break
-        v = v[~drop]
+        if len(v) - drop.sum() >= 3:
+            v = v[~drop]
+        v = _sharpened(v, CORNER_EDGE_PIXELS * side_mm)
     return v, scene, res, cov, evaluations
 
 
@@ -355,7 +395,13 @@ def refine_outline(
     sub = pixel_side_mm / rays.dirs.shape[1] ** 0.5
     inserted = _ccw(_merge_close(_insert_from_contour(v0, contour)))
     evaluations, reason = 0, ""
-    for start in (inserted, v0):  # the initial outline alone when the inserted one folds
+    starts = [inserted, None, v0]  # None: the folded fit, unfolded; v0: the initial outline
+    v = inserted
+    for start in starts:
+        if start is None:
+            start = _unfolded(v)
+            if start is None:
+                continue
         v, s, res, cov, n_eval = _fit_rounds(rays, obs, start, scene, pixel_side_mm, sub, max_nfev)
         evaluations += n_eval
         geometry = shapely.Polygon(v)
