@@ -5,11 +5,12 @@ A boundary point at parameter t of edge (a, b) has the normal standard error
 σ² = (1 − t)² nᵀΣₐn + t² nᵀΣ_b n (the vertices' covariances, n the edge normal). The bound
 stands for the 95th percentile of the boundary error (perceived → true) and is calibrated:
 
-    bound_mm = MODEL_MM + Z95 · σ₉₅
+    bound_mm = MODEL_MM + SIGMA_FACTOR · σ₉₅
 
-σ₉₅ is the 95th percentile of σ along the boundary; MODEL_MM is the forward model's own error
-(sub-pixel coverage ramps against the sensor's footprint, walls, quantisation), measured on
-simulated captures (`benchmarks/perception_refinement.py`).
+σ₉₅ is the 95th percentile of σ along the boundary; MODEL_MM stands for the forward model's own
+error (sub-pixel coverage ramps against the sensor's footprint, walls, quantisation) and
+SIGMA_FACTOR for σ's under-statement (the fit's residuals are not independent); both are
+calibrated on simulated captures.
 """
 
 from __future__ import annotations
@@ -19,11 +20,12 @@ import numpy as np
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.sensing.outline_accuracy import SAMPLE_MM, boundary_error_mm
 
-MODEL_MM = 1.0
-"""The forward model's own boundary error (mm): the 95th percentile over levels 0, 1, 2 of
-(true p95 − Z95 · σ₉₅) on capture 0 of the robustness objects, rounded up."""
-Z95 = 1.96
-"""Normal quantile of a two-sided 95 % interval."""
+MODEL_MM = 1.2
+"""The forward model's own boundary error (mm)."""
+SIGMA_FACTOR = 5.0
+"""Multiple of σ₉₅ in the bound. MODEL_MM and SIGMA_FACTOR are the smallest round pair whose
+bound covers the true p95 in at least 90 % of capture 0 of the 15 robustness objects at each
+of 0×, 1×, 2× noise (`benchmarks/perception_refinement.py`, commit 0dcb386): in-sample."""
 
 
 def boundary_sigma_mm(vertices_mm: np.ndarray, covariance_mm2: np.ndarray) -> np.ndarray:
@@ -46,7 +48,7 @@ def boundary_sigma_mm(vertices_mm: np.ndarray, covariance_mm2: np.ndarray) -> np
 def calibrated_bound_mm(vertices_mm: np.ndarray, covariance_mm2: np.ndarray) -> float:
     """The bound of the module docstring (mm)."""
     sigma = boundary_sigma_mm(vertices_mm, covariance_mm2)
-    return float(MODEL_MM + Z95 * np.percentile(sigma, 95))
+    return float(MODEL_MM + SIGMA_FACTOR * np.percentile(sigma, 95))
 
 
 def two_way_boundary_p95_mm(perceived: Polygon, truth: Polygon) -> dict[str, float]:

@@ -43,6 +43,8 @@ PRIOR_MM = 5.0
 position of a vertex on a straight edge well-defined)."""
 CORNER_EDGE_PIXELS = 1.5
 """A fitted edge shorter than this many footprints between longer ones is a cut corner."""
+MIN_IOU_WITH_INITIAL = 0.75
+"""A fitted outline overlapping the initial one less than this is a failed fit."""
 BAND_PIXELS = 2.0
 """Pixels whose centre lies within this many footprints of the outline enter the fit."""
 DEPTH_FLOOR_MM = RANGE_STEP_MM / np.sqrt(12.0)
@@ -309,6 +311,11 @@ def _sharpened(v: np.ndarray, short_mm: float) -> np.ndarray:
     return np.array(out)
 
 
+def _iou(a, b) -> float:
+    union = shapely.union(a, b).area
+    return float(shapely.intersection(a, b).area / union) if union > 0 else 0.0
+
+
 def _unfolded(v: np.ndarray) -> np.ndarray | None:
     """The largest simple piece of a self-intersecting outline (its small loops cut off), as
     counter-clockwise vertices; None when none has three vertices."""
@@ -407,6 +414,11 @@ def refine_outline(
         geometry = shapely.Polygon(v)
         if not geometry.is_valid or geometry.area <= 0:
             reason = "the fitted outline is not a simple polygon"
+        elif _iou(geometry, shapely.Polygon(v0)) < MIN_IOU_WITH_INITIAL:
+            reason = (
+                f"the fitted outline left the initial one (IoU "
+                f"{_iou(geometry, shapely.Polygon(v0)):.2f} < {MIN_IOU_WITH_INITIAL})"
+            )
         elif not np.all(np.isfinite(cov)):
             reason = "the fit's covariance is not finite"
         else:
