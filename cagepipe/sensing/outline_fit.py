@@ -44,7 +44,8 @@ position of a vertex on a straight edge well-defined)."""
 CORNER_EDGE_PIXELS = 1.5
 """A fitted edge shorter than this many footprints between longer ones is a cut corner."""
 MIN_IOU_WITH_INITIAL = 0.75
-"""A fitted outline overlapping the initial one less than this is a failed fit."""
+"""A fitted outline overlapping the start (initial outline with the inserted vertices) less
+than this is a failed fit."""
 BAND_PIXELS = 2.0
 """Pixels whose centre lies within this many footprints of the outline enter the fit."""
 DEPTH_FLOOR_MM = RANGE_STEP_MM / np.sqrt(12.0)
@@ -402,6 +403,8 @@ def refine_outline(
     sub = pixel_side_mm / rays.dirs.shape[1] ** 0.5
     inserted = _ccw(_merge_close(_insert_from_contour(v0, contour)))
     evaluations, reason = 0, ""
+    unfolded = _unfolded(inserted)
+    reference = shapely.Polygon(v0 if unfolded is None else unfolded)
     starts = [inserted, None, v0]  # None: the folded fit, unfolded; v0: the initial outline
     v = inserted
     for start in starts:
@@ -414,10 +417,10 @@ def refine_outline(
         geometry = shapely.Polygon(v)
         if not geometry.is_valid or geometry.area <= 0:
             reason = "the fitted outline is not a simple polygon"
-        elif _iou(geometry, shapely.Polygon(v0)) < MIN_IOU_WITH_INITIAL:
+        elif _iou(geometry, reference) < MIN_IOU_WITH_INITIAL:
             reason = (
-                f"the fitted outline left the initial one (IoU "
-                f"{_iou(geometry, shapely.Polygon(v0)):.2f} < {MIN_IOU_WITH_INITIAL})"
+                f"the fitted outline left the data's half-level outline (IoU "
+                f"{_iou(geometry, reference):.2f} < {MIN_IOU_WITH_INITIAL})"
             )
         elif not np.all(np.isfinite(cov)):
             reason = "the fit's covariance is not finite"
