@@ -1,0 +1,86 @@
+"""Calibration of the outline sampler: how often the true boundary lies in the samples' envelope.
+
+Over the robustness objects (default config's object mix) at SR4000 noise 0x, 1x, 2x: simulate
+a capture (`sr4000.simulate_capture`, the robustness experiment's frames), perceive it, draw K
+outline samples from perception's error bound (`sensing.outline_samples`), and measure the
+fraction of the true boundary inside the samples' central envelope at 50 / 90 / 95 %
+(`envelope_coverage`). Prints one line per noise level, the mean over objects.
+
+    python benchmarks/outline_sample_coverage.py [--captures 1] [--samples 64]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from cagepipe.errors import CaptureError
+from cagepipe.robustness.objects import object_set
+from cagepipe.sensing.outline_samples import (
+    SamplerSettings,
+    envelope_coverage,
+    sample_outlines,
+)
+from cagepipe.sensing.perception import PerceptionOptions, perceive
+from cagepipe.sensing.sr4000 import NoiseModel, simulate_capture
+
+LEVELS = (0.5, 0.9, 0.95)
+MPEG7_DIR = Path("../shared/data/mpeg7")
+"""The workflow's default `shapes.mpeg7_dir`, relative to the checkout."""
+
+
+def perceived_cases(noise: float, captures: int, frames: int, mpeg7_dir: Path, seed: int = 0):
+    """(object id, truth, perceived polygon, bound mm, fused sigma mm) of each usable capture."""
+    rng = np.random.default_rng(seed)
+    for obj in object_set(random_per_group=2, n_mpeg7=4, mpeg7_dir=mpeg7_dir):
+        for _ in range(captures):
+            pose = np.array([300 + rng.uniform(-10, 10), rng.uniform(-10, 10),
+                             rng.uniform(0, 2 * np.pi)])  # fmt: skip
+            s = int(rng.integers(2**31))
+            cap = simulate_capture(obj.polygon, pose, height_mm=obj.height_mm, seed=s,
+                                   n_frames=frames, noise=NoiseModel(scale=noise))  # fmt: skip
+            try:
+                seen = perceive(cap, options=PerceptionOptions(seed=s))
+            except CaptureError:
+                continue
+            bound = seen.quality.get("error_bound_mm") if seen.verdict == "target" else None
+            if bound is None:
+                continue
+            sigma = seen.quality.get("fused_sigma_mm") or 0.0
+            yield obj.id, obj.polygon.transformed(*pose), seen.polygon, float(bound), float(sigma)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--captures", type=int, default=1)
+    ap.add_argument("--samples", type=int, default=64)
+    ap.add_argument("--frames", type=int, default=20)
+    ap.add_argument("--mpeg7-dir", type=Path, default=MPEG7_DIR)
+    ap.add_argument("--noise", type=float, nargs="+", default=[0.0, 1.0, 2.0])
+    ap.add_argument("--scale", type=float, default=SamplerSettings.scale)
+    ap.add_argument("--outward", type=float, default=SamplerSettings.outward)
+    ap.add_argument("--length", type=float, default=SamplerSettings.length_mm)
+    args = ap.parse_args()
+    settings = SamplerSettings(scale=args.scale, outward=args.outward, length_mm=args.length)
+    print(f"sampler {settings}, K = {args.samples}")
+    for noise in args.noise:
+        t0 = time.perf_counter()
+        cover = {lv: [] for lv in LEVELS}
+        for _, truth, seen, bound, sigma in perceived_cases(
+            noise, args.captures, args.frames, args.mpeg7_dir
+        ):
+            samples = sample_outlines(seen, args.samples, bound_mm=bound, pose_sigma_mm=sigma,
+                                      settings=settings, seed=1)  # fmt: skip
+            for lv, v in envelope_coverage(samples, truth, LEVELS).items():
+                cover[lv].append(v)
+        n = len(cover[LEVELS[0]])
+        cells = "  ".join(f"{int(lv * 100)} %: {np.mean(cover[lv]):.3f}" for lv in LEVELS)
+        print(f"noise {noise:g}x  n = {n} captures  coverage {cells}  "
+              f"({time.perf_counter() - t0:.0f} s)", flush=True)  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()

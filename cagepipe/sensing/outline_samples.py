@@ -1,0 +1,235 @@
+"""Samples of the true outline a capture allows: a boundary perturbation model.
+
+Method (a Gaussian boundary perturbation model fitted to perception's error): the perceived
+outline is resampled every `spacing_mm` of arc length, and each sample point is displaced
+along the outline's outward normal by a draw of a periodic Gaussian process in arc length s,
+
+    δ(s) = μ_out(s) + σ_n(s) z(s),   z ~ GP(0, exp(−Δs² / (2 ℓ²))),
+
+then the whole outline is moved by a rigid pose error (dx, dy, dθ) ~ N(0, σ_pose²) about its
+centroid. σ_n comes from a per-vertex covariance Σ_i (mm², (N, 2, 2)) when perception
+publishes one (σ_n² = n_iᵀ Σ_i n_i at the nearest vertex), otherwise from the error bound:
+the bound stands for the 95th percentile of the boundary error, so σ_n = `scale` · bound /
+1.96 (a half-normal's 95th percentile is 1.96 σ). Perception misses thin parts (a spike thinner
+than a top-view cell or two leaves no trace), and it rounds convex corners, so the truth lies
+more often outside the perceived outline than inside: μ_out = `outward` · σ_n shifts the draws
+outwards. `scale`, `outward` and ℓ are fitted on the robustness objects
+(benchmarks/outline_sample_coverage.py measures the coverage they give).
+
+Samples are shapely polygons in the capture's (table) frame; a draw whose boundary crosses
+itself is repaired (`shapely.make_valid`, its largest part kept).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from scipy.linalg import cholesky
+
+from cagepipe.errors import PolygonError
+from cagepipe.geometry.polygon import Polygon
+
+Z_95_HALF_NORMAL = 1.959963984540054
+"""95th percentile of |e| for e ~ N(0, 1)."""
+
+
+@dataclass(frozen=True)
+class SamplerSettings:
+    """Parameters of the boundary perturbation model (mm).
+
+    Attributes
+    ----------
+    scale : float
+        Multiple of bound / 1.96 used as the normal displacement's standard deviation.
+    outward : float
+        Mean outward displacement in units of σ_n (thin parts and corners the sensor misses).
+    length_mm : float
+        Correlation length ℓ of the displacement along the outline.
+    spacing_mm : float
+        Arc-length spacing of the sample points.
+    floor_mm : float
+        Smallest σ_n (a perfect capture still has one top-view cell of doubt).
+    """
+
+    scale: float = 1.3
+    outward: float = 0.5
+    length_mm: float = 8.0
+    spacing_mm: float = 1.0
+    floor_mm: float = 0.3
+
+    def __post_init__(self) -> None:
+        values = (self.scale, self.length_mm, self.spacing_mm, self.floor_mm)
+        if not all(np.isfinite(v) and v > 0 for v in values) or not np.isfinite(self.outward):
+            raise PolygonError(
+                f"outline sampler settings must be finite and > 0 (outward finite), got {self}"
+            )
+
+
+@dataclass(frozen=True, eq=False)
+class OutlineSamples:
+    """K plausible true outlines of one capture.
+
+    Attributes
+    ----------
+    outlines : (K,) object ndarray of shapely.Polygon
+        Table frame (mm).
+    poses_mm_rad : (K, 3) float64 ndarray
+        The rigid pose error (dx_mm, dy_mm, dθ_rad) each sample was moved by, about the
+        perceived outline's centroid.
+    sigma_mm : (M,) float64 ndarray
+        Normal displacement standard deviation at the M sample points.
+    rests_on : str
+        What the spread was taken from ("per-vertex covariance" or "error bound b mm").
+    """
+
+    outlines: np.ndarray
+    poses_mm_rad: np.ndarray
+    sigma_mm: np.ndarray
+    rests_on: str
+
+    def __len__(self) -> int:
+        return len(self.outlines)
+
+
+def _resample(ring: np.ndarray, spacing_mm: float) -> tuple[np.ndarray, np.ndarray]:
+    """(points (M, 2), index of the polygon vertex each point follows) every spacing_mm."""
+    closed = np.vstack([ring, ring[:1]])
+    seg = np.diff(closed, axis=0)
+    length = np.hypot(*seg.T)
+    s_vertex = np.r_[0.0, np.cumsum(length)]
+    m = max(int(np.ceil(s_vertex[-1] / spacing_mm)), 16)
+    s = np.arange(m) * (s_vertex[-1] / m)
+    k = np.clip(np.searchsorted(s_vertex, s, side="right") - 1, 0, len(ring) - 1)
+    t = (s - s_vertex[k]) / np.maximum(length[k], 1e-12)
+    return closed[k] + t[:, None] * seg[k], k
+
+
+def _outward_normals(points: np.ndarray) -> np.ndarray:
+    """Unit outward normals of a counter-clockwise closed point ring (central differences)."""
+    tangent = np.roll(points, -1, axis=0) - np.roll(points, 1, axis=0)
+    normal = np.c_[tangent[:, 1], -tangent[:, 0]]
+    return normal / np.maximum(np.hypot(*normal.T), 1e-12)[:, None]
+
+
+def _correlated(m: int, spacing_mm: float, length_mm: float, n: int, rng) -> np.ndarray:
+    """(n, m) draws of the periodic unit-variance GP of the module docstring."""
+    j = np.arange(m)
+    d = np.minimum(j, m - j) * spacing_mm
+    row = np.exp(-(d**2) / (2 * length_mm**2))
+    cov = row[np.abs(j[:, None] - j[None, :])]
+    lower = cholesky(cov + 1e-6 * np.eye(m), lower=True)
+    return rng.standard_normal((n, m)) @ lower.T
+
+
+def _largest(geometry) -> shapely.Polygon:
+    parts = [g for g in getattr(geometry, "geoms", [geometry]) if isinstance(g, shapely.Polygon)]
+    if not parts:
+        raise PolygonError("an outline sample has no area")
+    return max(parts, key=lambda g: g.area)
+
+
+def sample_outlines(
+    polygon: Polygon,
+    n_samples: int,
+    *,
+    bound_mm: float | None = None,
+    covariance_mm2: np.ndarray | None = None,
+    pose_sigma_mm: float = 0.0,
+    settings: SamplerSettings | None = None,
+    seed: int | np.random.Generator = 0,
+) -> OutlineSamples:
+    """`n_samples` outlines of the module docstring around the perceived `polygon` (table frame).
+
+    Parameters
+    ----------
+    polygon : Polygon
+        The perceived outline.
+    n_samples : int
+        K >= 1.
+    bound_mm : float, optional
+        Perception's error bound (`sensing.error_bound`); used when `covariance_mm2` is None.
+    covariance_mm2 : (N, 2, 2) float64 ndarray, optional
+        Per-vertex covariance of the perceived vertices (N = the polygon's vertex count).
+    pose_sigma_mm : float
+        Standard deviation of the rigid translation per axis (mm); the rotation's is this over
+        the outline's radius of gyration (rad).
+    settings : SamplerSettings
+    seed : int or numpy Generator
+    """
+    cfg = settings or SamplerSettings()
+    if int(n_samples) < 1:
+        raise PolygonError(f"outline samples: K must be >= 1, got {n_samples}")
+    ring = np.asarray(polygon.vertices_mm, dtype=np.float64)
+    clockwise = not shapely.Polygon(ring).exterior.is_ccw
+    ring = ring[::-1] if clockwise else ring
+    points, vertex = _resample(ring, cfg.spacing_mm)
+    normals = _outward_normals(points)
+    if covariance_mm2 is not None:
+        cov = np.asarray(covariance_mm2, dtype=np.float64)
+        if cov.shape != (len(polygon.vertices_mm), 2, 2):
+            raise PolygonError(
+                f"per-vertex covariance must have shape ({len(polygon.vertices_mm)}, 2, 2), "
+                f"got {cov.shape}"
+            )
+        cov = cov[::-1] if clockwise else cov
+        var = np.einsum("mi,mij,mj->m", normals, cov[vertex], normals)
+        sigma = np.sqrt(np.maximum(var, 0.0))
+        rests_on = "per-vertex covariance"
+    else:
+        if bound_mm is None or not np.isfinite(bound_mm) or bound_mm < 0:
+            raise PolygonError(
+                f"outline samples need an error bound >= 0 mm or a per-vertex covariance, "
+                f"got bound {bound_mm}"
+            )
+        sigma = np.full(len(points), cfg.scale * float(bound_mm) / Z_95_HALF_NORMAL)
+        rests_on = f"error bound {float(bound_mm):.2f} mm"
+    sigma = np.maximum(sigma, cfg.floor_mm)
+    rng = np.random.default_rng(seed)
+    z = _correlated(len(points), polygon_perimeter(points) / len(points), cfg.length_mm,
+                    int(n_samples), rng)  # fmt: skip
+    shift = sigma * (cfg.outward + z)
+    centre = points.mean(axis=0)
+    gyration = float(np.sqrt(np.mean(np.sum((points - centre) ** 2, axis=1))))
+    pose = rng.standard_normal((int(n_samples), 3)) * [
+        pose_sigma_mm,
+        pose_sigma_mm,
+        pose_sigma_mm / max(gyration, 1e-9),
+    ]
+    outlines = np.empty(int(n_samples), dtype=object)
+    for k in range(int(n_samples)):
+        moved = points + shift[k, :, None] * normals - centre
+        c, s = np.cos(pose[k, 2]), np.sin(pose[k, 2])
+        moved = moved @ np.array([[c, s], [-s, c]]) + centre + pose[k, :2]
+        outline = shapely.Polygon(moved)
+        outlines[k] = outline if outline.is_valid else _largest(shapely.make_valid(outline))
+    return OutlineSamples(outlines, pose, sigma, rests_on)
+
+
+def polygon_perimeter(points: np.ndarray) -> float:
+    """Length (mm) of the closed point ring."""
+    return float(np.sum(np.hypot(*(np.roll(points, -1, axis=0) - points).T)))
+
+
+def envelope_coverage(
+    samples: OutlineSamples, truth: Polygon, levels=(0.5, 0.9, 0.95), *, spacing_mm: float = 1.0
+) -> dict[float, float]:
+    """Fraction of the true boundary inside the samples' central envelope at each level.
+
+    A true boundary point p is inside the level-α envelope when 0 lies between the (1 − α)/2
+    and (1 + α)/2 quantiles of its signed distances to the K samples' boundaries (positive
+    outside a sample): as many samples pass outside p as inside it, within the level.
+    """
+    ring = np.asarray(truth.geometry.exterior.coords)[:-1]
+    points, _ = _resample(ring, spacing_mm)
+    pts = shapely.points(points)
+    signed = np.empty((len(samples), len(points)))
+    for k, outline in enumerate(samples.outlines):
+        d = shapely.distance(outline.exterior, pts)
+        signed[k] = np.where(shapely.contains(outline, pts), -d, d)
+    out = {}
+    for level in levels:
+        lo, hi = np.quantile(signed, [(1 - level) / 2, (1 + level) / 2], axis=0)
+        out[level] = float(np.mean((lo <= 0) & (hi >= 0)))
+    return out
