@@ -17,12 +17,13 @@ outwards. `scale`, `outward` and ℓ are fitted on the robustness objects
 (benchmarks/outline_sample_coverage.py measures the coverage they give).
 
 Samples are shapely polygons in the capture's (table) frame; a draw whose boundary crosses
-itself is repaired (`shapely.make_valid`, its largest part kept).
+itself is repaired (a zero buffer, its largest part kept).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import shapely
@@ -56,7 +57,7 @@ class SamplerSettings:
     scale: float = 1.3
     outward: float = 0.5
     length_mm: float = 8.0
-    spacing_mm: float = 1.0
+    spacing_mm: float = 2.0
     floor_mm: float = 0.3
 
     def __post_init__(self) -> None:
@@ -113,14 +114,19 @@ def _outward_normals(points: np.ndarray) -> np.ndarray:
     return normal / np.maximum(np.hypot(*normal.T), 1e-12)[:, None]
 
 
-def _correlated(m: int, spacing_mm: float, length_mm: float, n: int, rng) -> np.ndarray:
-    """(n, m) draws of the periodic unit-variance GP of the module docstring."""
+@lru_cache(maxsize=64)
+def _factor(m: int, spacing_mm: float, length_mm: float) -> np.ndarray:
+    """Lower Cholesky factor (m, m) of the periodic GP's correlation at m points."""
     j = np.arange(m)
     d = np.minimum(j, m - j) * spacing_mm
     row = np.exp(-(d**2) / (2 * length_mm**2))
     cov = row[np.abs(j[:, None] - j[None, :])]
-    lower = cholesky(cov + 1e-6 * np.eye(m), lower=True)
-    return rng.standard_normal((n, m)) @ lower.T
+    return cholesky(cov + 1e-6 * np.eye(m), lower=True)
+
+
+def _correlated(m: int, spacing_mm: float, length_mm: float, n: int, rng) -> np.ndarray:
+    """(n, m) draws of the periodic unit-variance GP of the module docstring."""
+    return rng.standard_normal((n, m)) @ _factor(m, round(spacing_mm, 2), length_mm).T
 
 
 def _largest(geometry) -> shapely.Polygon:
@@ -203,7 +209,7 @@ def sample_outlines(
         c, s = np.cos(pose[k, 2]), np.sin(pose[k, 2])
         moved = moved @ np.array([[c, s], [-s, c]]) + centre + pose[k, :2]
         outline = shapely.Polygon(moved)
-        outlines[k] = outline if outline.is_valid else _largest(shapely.make_valid(outline))
+        outlines[k] = outline if outline.is_valid else _largest(outline.buffer(0))
     return OutlineSamples(outlines, pose, sigma, rests_on)
 
 

@@ -1,0 +1,222 @@
+"""The chance planner: the pre-grasp with the best estimated success over outline samples.
+
+Candidates (table frame, one-actuator hand):
+- the proven cages of the perceived outline at every width (`grasp.certified`, the cages a
+  certified plan found), each descending at its certified pre-grasp width;
+- wide-open descents over the perceived outline's centroid at `n_orientations` orientations
+  in [0, π) (the formation is symmetric under a half turn) and the openings from the hand's
+  maximum down `opening_step_mm` at a time (to the minimum + one step).
+
+Every candidate is scored on K = `samples` outlines drawn from perception's error
+(`sensing.outline_samples`) by the outcome model (`grasp.outcome_model`: descent clear and
+squeeze held), and the best is chosen (most successes; ties: certified cages first, then the
+wider clearance of the perceived outline). Choosing the best of many candidates on the same
+samples flatters it, so its estimate rests on `confirm_samples` fresh samples: the success
+fraction there and its 95 % Wilson interval (`stats.wilson`). The plan is accepted when the
+interval's lower end is at least `min_success`; otherwise refused with the estimate.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from cagepipe.errors import PlanError
+from cagepipe.geometry.formation import Hand
+from cagepipe.geometry.polygon import Polygon
+from cagepipe.grasp.outcome_model import predict
+from cagepipe.sensing.outline_samples import OutlineSamples, SamplerSettings, sample_outlines
+from cagepipe.stats import wilson
+
+CERTIFIED = "certified cage"
+WIDE = "wide descent"
+
+
+@dataclass(frozen=True)
+class ChanceOptions:
+    """Options of the chance planner.
+
+    Attributes
+    ----------
+    min_success : float
+        Smallest accepted lower end of the 95 % Wilson interval (config plan.min_success).
+    samples : int
+        K, outline samples the candidates are ranked on (config plan.chance_samples).
+    confirm_samples : int
+        Fresh samples the chosen candidate's estimate rests on (config plan.chance_confirm).
+    n_orientations : int
+        Orientations of the wide descents over [0, π).
+    opening_step_mm : float
+        Spacing of the wide descents' openings.
+    seed : int
+    """
+
+    min_success: float = 0.9
+    samples: int = 32
+    confirm_samples: int = 96
+    n_orientations: int = 24
+    opening_step_mm: float = 10.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.min_success <= 1:
+            raise PlanError(f"plan.min_success must be in [0, 1], got {self.min_success}")
+        if self.samples < 1 or self.confirm_samples < 1 or self.n_orientations < 1:
+            raise PlanError(
+                f"plan.chance_samples, chance_confirm and orientations must be >= 1, got "
+                f"{self.samples}, {self.confirm_samples}, {self.n_orientations}"
+            )
+        if not self.opening_step_mm > 0:
+            raise PlanError(
+                f"wide descents' opening step must be > 0 mm, got {self.opening_step_mm}"
+            )
+
+
+@dataclass(frozen=True)
+class ChancePlan:
+    """The chance planner's verdict.
+
+    Attributes
+    ----------
+    accepted : bool
+    reason : str
+        One sentence with the estimate.
+    pregrasp : (4,) tuple or None
+        (x_mm, y_mm, θ_rad, opening_mm), table frame, of the best candidate.
+    kind : str or None
+        CERTIFIED or WIDE.
+    success : float
+        Success fraction on the confirmation samples.
+    interval : (float, float)
+        Its 95 % Wilson interval.
+    n_samples : int
+        Confirmation samples the estimate rests on.
+    ranked_success : float
+        The chosen candidate's success fraction on the K ranking samples.
+    samples : int
+        K.
+    rests_on : str
+        The error model of the samples and the outcome model.
+    n_candidates : int
+    elapsed_ms : float
+    """
+
+    accepted: bool
+    reason: str
+    pregrasp: tuple[float, float, float, float] | None
+    kind: str | None
+    success: float
+    interval: tuple[float, float]
+    n_samples: int
+    ranked_success: float
+    samples: int
+    rests_on: str
+    n_candidates: int
+    elapsed_ms: float
+
+    def to_json(self) -> dict:
+        """The plan file's ``chance`` block."""
+        pre = None
+        if self.pregrasp is not None:
+            x, y, theta, w = self.pregrasp
+            pre = {"x_mm": x, "y_mm": y, "theta_rad": theta, "width_mm": w}
+        return {
+            "accepted": self.accepted,
+            "reason": self.reason,
+            "pregrasp": pre,
+            "kind": self.kind,
+            "success": self.success,
+            "interval": list(self.interval),
+            "confirm_samples": self.n_samples,
+            "ranked_success": self.ranked_success,
+            "samples": self.samples,
+            "rests_on": self.rests_on,
+            "candidates": self.n_candidates,
+            "elapsed_ms": round(self.elapsed_ms, 3),
+        }
+
+
+def wide_candidates(polygon: Polygon, hand: Hand, options: ChanceOptions) -> np.ndarray:
+    """(C, 4) wide-open descents over the centroid of `polygon` (module docstring)."""
+    cx, cy = polygon.geometry.centroid.coords[0]
+    thetas = np.arange(options.n_orientations) * np.pi / options.n_orientations
+    widths = np.arange(hand.width_max_mm, hand.width_min_mm + options.opening_step_mm - 1e-9,
+                       -options.opening_step_mm)  # fmt: skip
+    t, w = np.meshgrid(thetas, widths, indexing="ij")
+    return np.c_[np.full(t.size, cx), np.full(t.size, cy), t.ravel(), w.ravel()]
+
+
+def _clearance_mm(polygon: Polygon, hand: Hand, pregrasps: np.ndarray) -> np.ndarray:
+    """Exact finger clearance (mm) of each pre-grasp on the perceived polygon."""
+    out = np.empty(len(pregrasps))
+    for i, (x, y, theta, w) in enumerate(pregrasps):
+        fingers = hand.formation(w).fingers_at(np.array([x, y, theta]))
+        d = shapely.distance(polygon.geometry, shapely.points(fingers))
+        out[i] = float(d.min()) - hand.finger_radius_mm
+    return out
+
+
+def plan_chance(
+    polygon: Polygon,
+    hand: Hand,
+    *,
+    bound_mm: float | None = None,
+    covariance_mm2: np.ndarray | None = None,
+    pose_sigma_mm: float = 0.0,
+    certified_pregrasps: np.ndarray | None = None,
+    options: ChanceOptions | None = None,
+    sampler: SamplerSettings | None = None,
+) -> ChancePlan:
+    """Plan on the perceived `polygon` (table frame) by estimated success (module docstring).
+
+    `certified_pregrasps` : (P, 4) (x_mm, y_mm, θ_rad, width_mm) of the proven cages, table
+    frame (none: wide descents only). The error model is `covariance_mm2` (per vertex) when
+    given, otherwise `bound_mm` (`sensing.outline_samples.sample_outlines`).
+    """
+    opt = options or ChanceOptions()
+    if hand.square:
+        raise PlanError("the chance planner's outcome model is for the one-actuator hand only")
+    t0 = time.perf_counter()
+    certified = np.empty((0, 4)) if certified_pregrasps is None else certified_pregrasps
+    candidates = np.vstack([np.asarray(certified, float).reshape(-1, 4),
+                            wide_candidates(polygon, hand, opt)])  # fmt: skip
+    kinds = [CERTIFIED] * len(certified) + [WIDE] * (len(candidates) - len(certified))
+    rng = np.random.default_rng(opt.seed)
+    draw = {"bound_mm": bound_mm, "covariance_mm2": covariance_mm2,
+            "pose_sigma_mm": pose_sigma_mm, "settings": sampler}  # fmt: skip
+    ranking = sample_outlines(polygon, opt.samples, **draw, seed=rng)
+    _, held = predict(list(ranking.outlines), hand, candidates)
+    wins = held.sum(axis=1)
+    clearance = _clearance_mm(polygon, hand, candidates)
+    order = np.lexsort((-clearance, [k != CERTIFIED for k in kinds], -wins))
+    best = int(order[0])
+    confirm = sample_outlines(polygon, opt.confirm_samples, **draw, seed=rng)
+    _, ok = predict(list(confirm.outlines), hand, candidates[best : best + 1])
+    k, n = int(ok.sum()), opt.confirm_samples
+    low, high = (float(v) for v in wilson(k, n))
+    rests_on = _rests_on(ranking)
+    accepted = low >= opt.min_success
+    estimate = (
+        f"estimated success {k}/{n} = {k / n:.2f} (95 % interval {low:.2f}–{high:.2f}) over "
+        f"fresh outline samples for the best of {len(candidates)} candidates ({kinds[best]}, "
+        f"{wins[best]}/{opt.samples} on the ranking samples)"
+    )
+    reason = estimate if accepted else (
+        f"refused: {estimate}; the interval's lower end is below min_success = "
+        f"{opt.min_success:g}"
+    )  # fmt: skip
+    return ChancePlan(
+        accepted, reason, tuple(float(v) for v in candidates[best]), kinds[best], k / n,
+        (low, high), n, float(wins[best] / opt.samples), opt.samples, rests_on,
+        len(candidates), (time.perf_counter() - t0) * 1e3,
+    )  # fmt: skip
+
+
+def _rests_on(samples: OutlineSamples) -> str:
+    return (
+        f"outline samples (Gaussian boundary perturbation model, {samples.rests_on}) scored by "
+        f"the geometric squeeze model (grasp.outcome_model)"
+    )

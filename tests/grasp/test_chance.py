@@ -1,0 +1,57 @@
+"""The chance planner: it accepts on the lower end of the Wilson interval, it counts landings."""
+
+import numpy as np
+import pytest
+
+from cagepipe.errors import PlanError
+from cagepipe.geometry.formation import Hand
+from cagepipe.geometry.polygon import Polygon
+from cagepipe.grasp.chance import CERTIFIED, ChanceOptions, plan_chance
+from cagepipe.stats import wilson
+
+HAND = Hand()
+
+
+def _square(side_mm: float) -> Polygon:
+    h = side_mm / 2
+    return Polygon(np.array([[300 - h, -h], [300 + h, -h], [300 + h, h], [300 - h, h]]))
+
+
+def test_min_success_refuses_a_plan_whose_interval_falls_below_it():
+    block = _square(40.0)
+    fast = {"samples": 8, "confirm_samples": 40, "n_orientations": 4}
+    sure = plan_chance(block, HAND, bound_mm=0.5, options=ChanceOptions(**fast))
+    low, _ = wilson(40, 40)
+    assert sure.success == 1.0 and sure.interval[0] == pytest.approx(float(low))
+    assert sure.accepted  # 0.912 >= 0.9
+    strict = plan_chance(block, HAND, bound_mm=0.5,
+                         options=ChanceOptions(**fast, min_success=0.95))  # fmt: skip
+    assert not strict.accepted
+    assert "refused" in strict.reason and "40/40" in strict.reason and "0.95" in strict.reason
+
+
+def test_an_object_the_fingers_land_on_in_most_samples_is_refused():
+    # 64 mm wide: the open hand (80 mm, 5 mm fingers) clears it by 3 mm; a 4 mm bound puts a
+    # finger on most samples, which are scored failures
+    wide = Polygon(np.array([[268, -10], [332, -10], [332, 10], [268, 10]], dtype=float))
+    fast = {"samples": 16, "confirm_samples": 48, "n_orientations": 1}
+    calm = plan_chance(wide, HAND, bound_mm=0.3, options=ChanceOptions(**fast))
+    rough = plan_chance(wide, HAND, bound_mm=6.0, options=ChanceOptions(**fast))
+    assert calm.success > 0.9
+    assert rough.success < 0.5 and not rough.accepted
+
+
+def test_a_certified_cage_is_a_candidate_and_wins_ties():
+    block = _square(40.0)
+    cage = np.array([[300.0, 0.0, 0.0, 60.0]])
+    options = ChanceOptions(samples=8, confirm_samples=40, n_orientations=4)
+    plan = plan_chance(block, HAND, bound_mm=0.5, certified_pregrasps=cage, options=options)
+    assert plan.kind == CERTIFIED and plan.pregrasp == tuple(cage[0])
+    assert plan.to_json()["rests_on"].startswith("outline samples")
+
+
+def test_options_are_checked():
+    with pytest.raises(PlanError, match="min_success"):
+        ChanceOptions(min_success=1.5)
+    with pytest.raises(PlanError, match="one-actuator"):
+        plan_chance(_square(40.0), Hand(square=True), bound_mm=1.0)

@@ -1,0 +1,72 @@
+"""The outline sampler: its envelope covers a truth drawn with known noise, and not a far one."""
+
+import numpy as np
+import pytest
+import shapely
+
+from cagepipe.errors import PolygonError
+from cagepipe.geometry.polygon import Polygon
+from cagepipe.sensing.outline_samples import (
+    SamplerSettings,
+    envelope_coverage,
+    sample_outlines,
+)
+
+
+def _circle(radius_mm: float, n: int = 180) -> Polygon:
+    a = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return Polygon(np.c_[300 + radius_mm * np.cos(a), radius_mm * np.sin(a)])
+
+
+def _noisy(polygon: Polygon, sigma_mm: float, seed: int) -> Polygon:
+    """A 'true' outline: the polygon's boundary displaced along its normals by correlated
+    Gaussian noise of standard deviation sigma (the model the sampler assumes)."""
+    exact = SamplerSettings(scale=1.0, outward=0.0)
+    samples = sample_outlines(polygon, 1, bound_mm=1.96 * sigma_mm, settings=exact, seed=seed)
+    return Polygon(np.asarray(samples.outlines[0].exterior.coords)[:-1])
+
+
+def test_envelope_covers_a_truth_of_known_noise():
+    perceived = _circle(30.0)
+    truth = _noisy(perceived, 1.0, seed=123)
+    samples = sample_outlines(perceived, 200, bound_mm=1.96,
+                              settings=SamplerSettings(scale=1.0, outward=0.0), seed=7)  # fmt: skip
+    cover = envelope_coverage(samples, truth, (0.5, 0.95))
+    assert cover[0.95] > 0.85
+    assert 0.25 < cover[0.5] < 0.75
+
+
+def test_envelope_misses_a_truth_beyond_the_noise():
+    perceived = _circle(30.0)
+    truth = _circle(36.0)  # 6 mm out, six standard deviations
+    samples = sample_outlines(perceived, 100, bound_mm=1.96,
+                              settings=SamplerSettings(scale=1.0, outward=0.0), seed=7)  # fmt: skip
+    assert envelope_coverage(samples, truth, (0.95,))[0.95] < 0.05
+
+
+def test_per_vertex_covariance_sets_the_spread_where_it_is():
+    perceived = _circle(30.0, n=40)
+    cov = np.tile(np.eye(2) * 1e-4, (40, 1, 1))
+    cov[:20] = np.eye(2) * 4.0  # 2 mm on the first half, nearly exact on the second
+    samples = sample_outlines(perceived, 50, covariance_mm2=cov, seed=1,
+                              settings=SamplerSettings(floor_mm=0.01, outward=0.0))  # fmt: skip
+    assert samples.rests_on == "per-vertex covariance"
+    first = samples.sigma_mm[: len(samples.sigma_mm) // 2 - 2]
+    second = samples.sigma_mm[len(samples.sigma_mm) // 2 + 2 :]
+    assert np.allclose(first, 2.0, atol=0.05) and np.all(second < 0.05)
+    radii = [np.hypot(*(np.asarray(o.exterior.coords) - [300, 0]).T) for o in samples.outlines]
+    assert np.std(np.concatenate(radii)) > 0.5
+
+
+def test_samples_are_valid_polygons_and_carry_their_poses():
+    samples = sample_outlines(_circle(20.0), 16, bound_mm=3.0, pose_sigma_mm=1.0, seed=2)
+    assert len(samples) == 16 and samples.poses_mm_rad.shape == (16, 3)
+    assert all(shapely.is_valid(o) for o in samples.outlines)
+    assert np.std(samples.poses_mm_rad[:, 0]) > 0.2
+
+
+def test_sampler_needs_an_error_model():
+    with pytest.raises(PolygonError, match="error bound"):
+        sample_outlines(_circle(20.0), 4, bound_mm=float("nan"))
+    with pytest.raises(PolygonError, match="shape"):
+        sample_outlines(_circle(20.0, n=10), 4, covariance_mm2=np.zeros((9, 2, 2)))
