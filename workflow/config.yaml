@@ -82,6 +82,9 @@ plan:
   width_step_mm: 2.0
   certified: false
   certify: true
+  min_success: 0.9
+  chance_samples: 32
+  chance_confirm: 96
 capture:
   recordings_dir: recordings
   extra_dir: null
@@ -102,6 +105,9 @@ robustness:
   combined_level: 1.0
   physics: true
   n_boot: 2000
+  min_success: 0.9
+  chance_samples: 32
+  chance_confirm: 96
   control_error_mm: 2.0
   control_error_deg: 2.0
   pose_jitter_mm: 10.0

@@ -8,6 +8,7 @@ from typing import ClassVar
 from cagepipe.caging.cspace import Grid
 from cagepipe.geometry.formation import Hand
 from cagepipe.grasp.antipodal import ParallelJaw
+from cagepipe.grasp.chance import ChanceOptions
 from cagepipe.options import N_B_BOXES, require
 from cagepipe.shapes.demo import DEMO_OUTLINES
 
@@ -65,6 +66,8 @@ class RobustnessOptions:
         Score every trial by a MuJoCo pick too (`physics.pick.run_pick`, default settings).
     n_boot : int
         Bootstrap resamples of the object-clustered intervals.
+    min_success, chance_samples, chance_confirm : float, int, int
+        caging_chance's acceptance level and sample counts (`grasp.chance.ChanceOptions`).
     """
 
     CONFIG_KEYS: ClassVar[dict[str, str]] = {
@@ -100,9 +103,13 @@ class RobustnessOptions:
     max_failure_logs: int = 60
     physics: bool = True
     n_boot: int = 2000
+    min_success: float = 0.9
+    chance_samples: int = 32
+    chance_confirm: int = 96
 
     def __post_init__(self) -> None:
         r = "robustness"
+        self.chance  # noqa: B018  (ChanceOptions checks min_success and the sample counts)
         require(self.captures >= 1, f"{r}.captures", self.captures, ">= 1")
         require(
             len(self.noise_levels) > 0 and min(self.noise_levels) >= 0,
@@ -144,6 +151,12 @@ class RobustnessOptions:
         """The Fig. 1(d) hand with the same range and fingers."""
         h = self.hand
         return Hand(h.fixed_distance_mm, h.width_min_mm, h.width_max_mm, h.finger_radius_mm, True)
+
+    @property
+    def chance(self) -> ChanceOptions:
+        """caging_chance's planner options (the experiment's seed)."""
+        return ChanceOptions(self.min_success, self.chance_samples, self.chance_confirm,
+                             seed=self.seed)  # fmt: skip
 
     @property
     def jaw(self) -> ParallelJaw:

@@ -38,10 +38,11 @@ METHODS = (
     "antipodal",
     "caging_robust",
     "caging_wide",
+    "caging_chance",
 )
 GEOMETRIC_METHODS = METHODS[:5]
-"""Methods with a geometric score (caging_wide relies on the squeeze pulling the object in:
-only physics can judge it)."""
+"""Methods with a geometric score (caging_wide and caging_chance rely on the squeeze pulling
+the object in: only physics can judge them)."""
 SCORINGS = ("geometric", "physics")
 CAGING_CRITERIA = ("planned", "collision_free", "caged", "squeeze_held")
 ANTIPODAL_CRITERIA = ("planned", "collision_free", "contacts", "friction_cone")

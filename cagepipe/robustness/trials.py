@@ -54,6 +54,7 @@ from cagepipe.grasp.antipodal import close_jaws, plan_antipodal
 from cagepipe.grasp.plan import PLANNED, Plan, plan_grasp
 from cagepipe.grasp.robust import RobustPlan, plan_robust
 from cagepipe.physics.pick import PhysicsSettings
+from cagepipe.robustness import chance_method
 from cagepipe.robustness.conditions import Condition, ExecutionDraw, conditions
 from cagepipe.robustness.objects import TargetObject, read_objects
 from cagepipe.robustness.options import RobustnessOptions
@@ -113,6 +114,7 @@ class _Grasp:
     jaw: object = None  # the antipodal JawGrasp
     proof: str | None = None  # the certifier's answer (caging plans)
     opening_limit: str | None = None  # caging_wide: what limits its opening (`wide.Opening`)
+    chance: object = None  # caging_chance: its `grasp.chance.ChancePlan`
 
 
 def _proof(plan: Plan) -> str | None:
@@ -204,6 +206,7 @@ def _plans(seen: _Seen, options: RobustnessOptions, grid: Grid, rng) -> dict[str
         "caging_robust": _robust_grasp(made["robust"]),
     }
     out["caging_wide"] = _wide_grasp(out["caging_optimal"], seen.polygon, hand)
+    out[chance_method.METHOD] = _chance_grasp(seen, hand, made["optimal"], options)
     opt = made["optimal"]
     if isinstance(opt, Plan) and opt.verdict == PLANNED:
         q, margin = _random_certified(opt, rng)
@@ -227,6 +230,17 @@ def _plans(seen: _Seen, options: RobustnessOptions, grid: Grid, rng) -> dict[str
     else:
         out["antipodal"] = _Grasp(False, planned.reason, plan_ms=ms)
     return out
+
+
+def _chance_grasp(seen: _Seen, hand: Hand, optimal, options: RobustnessOptions) -> _Grasp:
+    """caging_chance (`robustness.chance_method`): accepted on its Wilson lower bound."""
+    c = chance_method.plan_method(seen.polygon, seen.bound_mm, hand, optimal, options.chance)
+    ms = c.elapsed_ms + (0.0 if isinstance(optimal, str) else optimal.elapsed_ms["total"])
+    x, y, theta, width = c.pregrasp
+    reason = "" if c.accepted else c.reason
+    return _Grasp(c.accepted, reason, np.array([x, y, theta]), None, width, hand.width_min_mm,
+                  plan_ms=ms, proof=_proof(optimal) if isinstance(optimal, Plan) else None,
+                  chance=c)  # fmt: skip
 
 
 def _see(obj, pose, truth, condition: Condition, seed: int, options) -> _Seen:
@@ -357,7 +371,7 @@ def _trial(method, grasp: _Grasp, truth, error, hand, true_cages, options, model
     row = dict.fromkeys(CRITERIA, None)
     row |= {
         "accepted": grasp.accepted,
-        "geometric_success": None if method == "caging_wide" else False,
+        "geometric_success": None if method in ("caging_wide", chance_method.METHOD) else False,
         "physics_success": False,
         "physics_failure": None,
         "physics_reason": "",
@@ -366,6 +380,12 @@ def _trial(method, grasp: _Grasp, truth, error, hand, true_cages, options, model
         "proof": grasp.proof,
         "opening_limit": grasp.opening_limit,
     }
+    if grasp.chance is not None:
+        observed = None
+        if options.physics and not grasp.accepted:  # accepted: the trial's own pick
+            observed = chance_method.observed_success(grasp.chance, truth, model, error, hand,
+                                                      settings)  # fmt: skip
+        row |= chance_method.columns(grasp.chance, observed)
     if not grasp.accepted:
         return row, None
     criteria = ANTIPODAL_CRITERIA if method == "antipodal" else CAGING_CRITERIA
@@ -398,7 +418,7 @@ def _trial(method, grasp: _Grasp, truth, error, hand, true_cages, options, model
     else:
         formation = hand.formation(grasp.pregrasp_width_mm)
         fingers = (formation.fingers_at(grasp.q_mm_rad), formation.fingers_at(q_exec))
-        if method != "caging_wide":
+        if method not in ("caging_wide", chance_method.METHOD):
             score = true_cages[hand].score(grasp.width_index, q_exec)
             row |= {
                 "collision_free": score.collision_free,
@@ -422,6 +442,8 @@ def _trial(method, grasp: _Grasp, truth, error, hand, true_cages, options, model
             "physics_reason": outcome.reason if outcome.failure else "",
             "moved_in_hand_mm": outcome.moved_in_hand_mm,
         }
+        if grasp.chance is not None:
+            row["observed_success"] = row["physics_success"]
     else:
         row["physics_success"] = None
     failed = row["geometric_success"] is False or row["physics_success"] is False
@@ -454,6 +476,7 @@ _COLUMNS = (
     "centroid_error_mm",
     "width_mm",
     "opening_limit",
+    *chance_method.COLUMNS,
     "plan_x_mm",
     "plan_y_mm",
     "plan_theta_rad",
@@ -477,7 +500,8 @@ _COLUMNS = (
 
 def _table(rows: list[dict]) -> pd.DataFrame:
     df = pd.DataFrame(rows).reindex(columns=list(_COLUMNS))
-    for c in (*CRITERIA, "accepted", "geometric_success", "physics_success", "perceived"):
+    for c in (*CRITERIA, "accepted", "geometric_success", "physics_success", "perceived",
+              "observed_success"):  # fmt: skip
         df[c] = df[c].astype("boolean")
     return df
 

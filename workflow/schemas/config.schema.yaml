@@ -252,6 +252,24 @@ properties:
           proof cage / escape / undecided) at the largest certified margin
         type: boolean
         default: true
+      min_success:
+        description: >-
+          `plan --chance` accepts a plan when the lower end of the 95 % Wilson interval of its
+          estimated success is at least this
+        type: number
+        minimum: 0
+        maximum: 1
+        default: 0.9
+      chance_samples:
+        description: "`plan --chance` ranks its candidates on this many outline samples (K)"
+        type: integer
+        minimum: 1
+        default: 32
+      chance_confirm:
+        description: fresh outline samples the estimate of the chosen `plan --chance` rests on
+        type: integer
+        minimum: 1
+        default: 96
   capture:
     description: SR4000 captures and perception (target perceive)
     type: object
@@ -518,6 +536,24 @@ properties:
         type: integer
         minimum: 100
         default: 2000
+      min_success:
+        description: >-
+          caging_chance accepts a plan when the lower end of the 95 % Wilson interval of its
+          estimated success is at least this
+        type: number
+        minimum: 0
+        maximum: 1
+        default: 0.9
+      chance_samples:
+        description: caging_chance ranks its candidates on this many outline samples (K)
+        type: integer
+        minimum: 1
+        default: 32
+      chance_confirm:
+        description: fresh outline samples caging_chance's estimate of the chosen plan rests on
+        type: integer
+        minimum: 1
+        default: 96
       control_error_mm:
         description: bound of the uniform control error in x and in y of the combined condition
         type: number

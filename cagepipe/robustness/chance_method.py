@@ -1,0 +1,83 @@
+"""The caging_chance method of the robustness experiment (`grasp.chance` on what is seen).
+
+It plans on the perceived polygon (the true one in the oracle and pose conditions, with a
+bound of 0: the sampler's floor) over perception's error bound, with the proven cages of
+the optimal certified plan as candidates. The hand descends at the chosen pre-grasp opening
+and squeezes to its minimum width (force-limited). For the calibration table the chosen
+pre-grasp is picked in physics even when the plan is refused (`observed_success`), so that
+every predicted probability is set against an observed outcome.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cagepipe.geometry.formation import Hand
+from cagepipe.geometry.polygon import Polygon
+from cagepipe.grasp.chance import ChanceOptions, ChancePlan, plan_chance
+from cagepipe.grasp.plan import PLANNED, Plan
+from cagepipe.physics.pick import PhysicsSettings
+from cagepipe.physics.scene import HandModel
+from cagepipe.robustness.scoring import score_physics
+
+METHOD = "caging_chance"
+COLUMNS = ("chance_success", "chance_low", "chance_high", "chance_kind", "observed_success")
+"""Trial-table columns of the method (null for the other methods)."""
+
+
+def certified_pregrasps(plan: Plan | str) -> np.ndarray:
+    """(P, 4) (x_mm, y_mm, θ_rad, width_mm) table frame of the plan's proven cages."""
+    if isinstance(plan, str) or not plan.candidates:
+        return np.empty((0, 4))
+    cx, cy = plan.maps.centre_mm
+    return np.array(
+        [
+            [c.configuration.x_mm + cx, c.configuration.y_mm + cy, c.configuration.theta_rad,
+             float(plan.maps.widths_mm[c.width_index])]
+            for c in plan.candidates
+            if c.configuration is not None
+        ]
+    ).reshape(-1, 4)  # fmt: skip
+
+
+def plan_method(
+    polygon: Polygon, bound_mm: float, hand: Hand, optimal: Plan | str, options: ChanceOptions
+) -> ChancePlan:
+    """The chance plan on `polygon` with error bound `bound_mm` (0 when NaN: one frame)."""
+    pregrasps = certified_pregrasps(optimal)
+    if not isinstance(optimal, str) and optimal.verdict == PLANNED:
+        pregrasps = np.vstack([np.r_[optimal.pregrasp_mm_rad(), optimal.pregrasp_width_mm],
+                               pregrasps])  # fmt: skip
+    bound = float(bound_mm) if np.isfinite(bound_mm) else 0.0
+    return plan_chance(polygon, hand, bound_mm=bound, certified_pregrasps=pregrasps,
+                       options=options)  # fmt: skip
+
+
+def observed_success(
+    chance: ChancePlan,
+    truth: Polygon,
+    model: HandModel,
+    error: np.ndarray,
+    hand: Hand,
+    settings: PhysicsSettings,
+) -> bool:
+    """Whether the chance plan's pre-grasp, executed with `error`, lifts and holds the true
+    object in physics (whether or not the plan was accepted)."""
+    x, y, theta, width = chance.pregrasp
+    q = np.array([x, y, theta]) + error
+    outcome = score_physics(truth, model, q, width, hand.width_min_mm, settings)
+    return bool(outcome.lifted and outcome.held)
+
+
+def columns(chance: ChancePlan | None, observed: bool | None) -> dict:
+    """The method's trial-table columns."""
+    if chance is None:
+        return dict.fromkeys(COLUMNS)
+    low, high = chance.interval
+    return {
+        "chance_success": chance.success,
+        "chance_low": low,
+        "chance_high": high,
+        "chance_kind": chance.kind,
+        "observed_success": observed,
+    }
