@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from cagepipe.files import atomic_path
+from cagepipe.robustness.calibration import calibration, plot_calibration
 from cagepipe.robustness.conditions import CONDITIONS
 from cagepipe.robustness.figures import plot_coverage, plot_rates
 from cagepipe.robustness.scoring import METHODS, SCORINGS
@@ -268,8 +269,8 @@ def success_by_level(trials: pd.DataFrame) -> dict[str, float]:
 def summarise(
     trial_paths: Sequence[str | Path], out_dir: str | Path, *, n_boot: int = 2000
 ) -> pd.DataFrame:
-    """rates.csv, per_object.csv, mcnemar.csv, coverage.csv, claims.csv, claims.md, rates.png
-    and coverage.png in `out_dir`; returns the rates."""
+    """rates.csv, per_object.csv, mcnemar.csv, coverage.csv, calibration.csv, claims.csv,
+    claims.md, rates.png, coverage.png and calibration.png in `out_dir`; returns the rates."""
     trials = read_trials(trial_paths)
     out_dir = Path(out_dir)
     table = rates(trials, n_boot=n_boot)
@@ -294,4 +295,7 @@ def summarise(
     write_claims(out_dir / "claims.md", rows)
     plot_rates(table, out_dir / "rates.png")
     plot_coverage(curve, out_dir / "coverage.png")
+    reliability = calibration(trials)
+    write_csv(out_dir / "calibration.csv", reliability)
+    plot_calibration(reliability, out_dir / "calibration.png")
     return table

@@ -436,6 +436,8 @@ ROBUSTNESS_OUTPUTS = [
     "claims.md",
     "rates.png",
     "coverage.png",
+    "calibration.csv",
+    "calibration.png",
 ]
 
 

@@ -65,6 +65,8 @@ rule robustness_summary:
         claims_md="results/{experiment}/claims.md",
         rates_plot="results/{experiment}/rates.png",
         coverage_plot="results/{experiment}/coverage.png",
+        calibration="results/{experiment}/calibration.csv",
+        calibration_plot="results/{experiment}/calibration.png",
     log:
         "logs/robustness_summary/{experiment}.log",
     benchmark:
