@@ -42,13 +42,32 @@ def run_plan(args: argparse.Namespace) -> int:
         supersample=supersample,
         certify=Refinement() if options.certify else None,
     )
+    certified = result
+    if args.chance is not None:
+        result = _chance(args, polygon, certified, options)
     content = plan.write_plan(args.out, result)
     if args.rerun:
         item = args.item or Path(args.polygon).stem
         with viz.recording(args.rerun, item, viz.plan_blueprint()) as rec:
-            viz.log_plan(rec, result)
+            viz.log_plan(rec, certified)
     print(json.dumps({k: content[k] for k in ("verdict", "reason", "pregrasp", "elapsed_ms")}))
     return 0
+
+
+def _chance(args: argparse.Namespace, polygon, certified, options):
+    """`plan --chance [MM]`: the certified plan with the chance plan on top (`grasp.chance`)."""
+    from cagepipe.errors import PlanError
+    from cagepipe.grasp.chance import plan_chance
+    from cagepipe.grasp.chance_file import ChancePlanFile, certified_pregrasps, error_model
+
+    try:
+        bound = None if args.chance == "file" else float(args.chance)
+    except ValueError:
+        raise PlanError(f"--chance takes a bound in mm, got {args.chance!r}") from None
+    model = error_model(args.polygon, bound)
+    chance = plan_chance(polygon, certified.maps.hand, **model, options=options.chance,
+                         certified_pregrasps=certified_pregrasps(certified))  # fmt: skip
+    return ChancePlanFile(certified, chance)
 
 
 def _run_robust(args: argparse.Namespace, polygon, options) -> int:
@@ -109,6 +128,16 @@ def _add_plan(sub: argparse._SubParsersAction) -> None:
         metavar="MM",
         help="certify the cage for every outline within ±MM of the polygon (default MM: the "
         "perceived polygon's error_bound_mm)",
+    )
+    p.add_argument(
+        "--chance",
+        nargs="?",
+        const="file",
+        default=None,
+        metavar="MM",
+        help="plan the pre-grasp with the best estimated success over outline samples of "
+        "perception's error (bound MM; default: the perceived polygon file's error model); "
+        "accepted when its 95 %% interval's lower end is >= plan.min_success",
     )
     p.add_argument("--out", required=True, metavar="PLAN.json")
     p.add_argument(

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from cagepipe.geometry.formation import Hand
+from cagepipe.grasp.chance import ChanceOptions
 from cagepipe.options import require
 
 
@@ -29,6 +30,8 @@ class PlanOptions:
     certify : bool
         Plan only proven cages: certify each candidate region on refined local grids
         (`caging.certify`) and take the largest certified margin (`grasp.certified`).
+    min_success, chance_samples, chance_confirm : float, int, int
+        `plan --chance`: acceptance level and sample counts (`grasp.chance.ChanceOptions`).
     """
 
     fixed_distance_mm: float = 30.0
@@ -39,6 +42,9 @@ class PlanOptions:
     width_step_mm: float = 2.0
     certified: bool = False
     certify: bool = True
+    min_success: float = 0.9
+    chance_samples: int = 32
+    chance_confirm: int = 96
 
     def __post_init__(self) -> None:
         require(self.width_step_mm > 0, "plan.width_step_mm", self.width_step_mm, "> 0 mm")
@@ -46,6 +52,12 @@ class PlanOptions:
             self.finger_radius_mm >= 0, "plan.finger_radius_mm", self.finger_radius_mm, ">= 0 mm"
         )
         self.hand  # noqa: B018  (the hand checks its own widths and fixed distance)
+        self.chance  # noqa: B018  (ChanceOptions checks min_success and the sample counts)
+
+    @property
+    def chance(self) -> ChanceOptions:
+        """The chance planner's options of `plan --chance`."""
+        return ChanceOptions(self.min_success, self.chance_samples, self.chance_confirm)
 
     @property
     def hand(self) -> Hand:

@@ -15,6 +15,7 @@ import numpy as np
 from cagepipe.geometry.formation import Hand
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.grasp.chance import ChanceOptions, ChancePlan, plan_chance
+from cagepipe.grasp.chance_file import certified_pregrasps
 from cagepipe.grasp.plan import PLANNED, Plan
 from cagepipe.physics.pick import PhysicsSettings
 from cagepipe.physics.scene import HandModel
@@ -23,21 +24,6 @@ from cagepipe.robustness.scoring import score_physics
 METHOD = "caging_chance"
 COLUMNS = ("chance_success", "chance_low", "chance_high", "chance_kind", "observed_success")
 """Trial-table columns of the method (null for the other methods)."""
-
-
-def certified_pregrasps(plan: Plan | str) -> np.ndarray:
-    """(P, 4) (x_mm, y_mm, θ_rad, width_mm) table frame of the plan's proven cages."""
-    if isinstance(plan, str) or not plan.candidates:
-        return np.empty((0, 4))
-    cx, cy = plan.maps.centre_mm
-    return np.array(
-        [
-            [c.configuration.x_mm + cx, c.configuration.y_mm + cy, c.configuration.theta_rad,
-             float(plan.maps.widths_mm[c.width_index])]
-            for c in plan.candidates
-            if c.configuration is not None
-        ]
-    ).reshape(-1, 4)  # fmt: skip
 
 
 def plan_method(

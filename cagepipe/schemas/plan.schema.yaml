@@ -140,6 +140,48 @@ properties:
       bound_mm: {type: number, minimum: 0}
       margin_mm: {$ref: "#/$defs/number_or_null"}
       eroded_region_boxes: {type: integer, minimum: 0}
+  chance:
+    description: >-
+      optional, `plan --chance`: the pre-grasp chosen by its estimated success over outline
+      samples (grasp.chance); the plan's verdict, reason and pregrasp are its, the certified
+      plan's verdict and reason are kept here
+    type: object
+    required: [accepted, reason, pregrasp, kind, success, interval, confirm_samples,
+               ranked_success, samples, rests_on, candidates, certified_verdict,
+               certified_reason]
+    additionalProperties: false
+    properties:
+      accepted: {type: boolean}
+      reason: {type: string}
+      pregrasp:
+        type: [object, "null"]
+        required: [x_mm, y_mm, theta_rad, width_mm]
+        additionalProperties: false
+        properties:
+          x_mm: {type: number}
+          y_mm: {type: number}
+          theta_rad: {type: number}
+          width_mm: {type: number}
+      kind: {enum: [certified cage, wide descent, null]}
+      success:
+        description: success fraction on the fresh confirmation samples
+        type: number
+        minimum: 0
+        maximum: 1
+      interval:
+        description: its 95 % Wilson interval (low, high)
+        type: array
+        items: {type: number, minimum: 0, maximum: 1}
+        minItems: 2
+        maxItems: 2
+      confirm_samples: {description: samples the estimate rests on, type: integer, minimum: 1}
+      ranked_success: {type: number, minimum: 0, maximum: 1}
+      samples: {description: K, the samples candidates were ranked on, type: integer, minimum: 1}
+      rests_on: {description: the error model and the outcome model, type: string}
+      candidates: {type: integer, minimum: 1}
+      elapsed_ms: {type: number}
+      certified_verdict: {enum: [planned, rejected]}
+      certified_reason: {type: string}
   proof:
     description: >
       certified answer for the pre-grasp (cage) or, for a rejected plan, the strongest one

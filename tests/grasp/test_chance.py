@@ -1,12 +1,16 @@
 """The chance planner: it accepts on the lower end of the Wilson interval, it counts landings."""
 
+import json
+
 import numpy as np
 import pytest
 
+from cagepipe.cli import main
 from cagepipe.errors import PlanError
 from cagepipe.geometry.formation import Hand
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.grasp.chance import CERTIFIED, ChanceOptions, plan_chance
+from cagepipe.grasp.plan_file import read_plan
 from cagepipe.stats import wilson
 
 HAND = Hand()
@@ -55,3 +59,28 @@ def test_options_are_checked():
         ChanceOptions(min_success=1.5)
     with pytest.raises(PlanError, match="one-actuator"):
         plan_chance(_square(40.0), Hand(square=True), bound_mm=1.0)
+
+
+def test_plan_verb_writes_a_chance_plan_in_the_plan_contract(tmp_path, capsys):
+    polygon = tmp_path / "block.json"
+    polygon.write_text(json.dumps({"vertices": _square(40.0).vertices_mm.tolist()}))
+    out = tmp_path / "plan.json"
+    args = ["plan", "--polygon", str(polygon), "--out", str(out), "--width-step", "4"]
+    assert main([*args, "--chance", "1.0"]) == 0
+    content = read_plan(out)  # validated against the plan schema
+    chance = content["chance"]
+    assert content["verdict"] == "planned" and chance["accepted"]
+    assert content["pregrasp"] == chance["pregrasp"] and chance["samples"] == 32
+    assert chance["interval"][0] >= 0.9 and "error bound 1.00 mm" in chance["rests_on"]
+    assert content["proof"] == "cage" and chance["certified_verdict"] == "planned"
+    capsys.readouterr()
+    out.unlink()
+    strict = json.dumps({"plan": {"min_success": 0.99}})
+    assert main([*args, "--chance", "1.0", "--options", strict]) == 0
+    content = read_plan(out)
+    assert content["verdict"] == "rejected" and "below min_success = 0.99" in content["reason"]
+    assert content["proof"] == "cage"  # the certified proof stays in the file
+    capsys.readouterr()
+    out.unlink()
+    assert main([*args, "--chance"]) == 2  # a bare polygon has no error model of its own
+    assert "no error_bound_mm" in capsys.readouterr().err and not out.exists()
