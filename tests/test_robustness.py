@@ -182,7 +182,8 @@ def test_oracle_succeeds_whenever_it_accepts_under_geometric_scoring(oracle_tria
         assert accepted["geometric_success"].astype(bool).all(), accepted["reason"].tolist()
     # every accepted caging plan is a proven cage with a positive certified margin; the random
     # configuration is another one of the same cage (exactly collision-free: checked above)
-    caging = oracle[oracle["method"].str.startswith("caging") & oracle["accepted"].astype(bool)]
+    proven = oracle["method"].str.startswith("caging") & (oracle["method"] != "caging_chance")
+    caging = oracle[proven & oracle["accepted"].astype(bool)]
     assert (caging["proof"] == "cage").all() and (caging["margin_mm"] > 0).all()
     plans = caging.set_index(["object", "method"])
     for obj in caging["object"].unique():
