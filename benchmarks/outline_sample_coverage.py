@@ -6,12 +6,18 @@ outline samples from perception's error bound (`sensing.outline_samples`), and m
 fraction of the true boundary inside the samples' central envelope at 50 / 90 / 95 %
 (`envelope_coverage`). Prints one line per noise level, the mean over objects.
 
-    python benchmarks/outline_sample_coverage.py [--captures 1] [--samples 64]
+`--sensor student` replaces `capture simulate`'s noise by another sensor model: the noiseless
+capture's points each moved by Student-t errors (3 degrees of freedom; lateral scale 3.5 mm,
+depth 4 mm, times the noise level) and 5 % of the pixels dropped at random (times the level),
+so perception and its error bound meet a noise law they were not made for.
+
+    python benchmarks/outline_sample_coverage.py [--captures 1] [--samples 64] [--sensor student]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
@@ -32,7 +38,22 @@ MPEG7_DIR = Path("../shared/data/mpeg7")
 """The workflow's default `shapes.mpeg7_dir`, relative to the checkout."""
 
 
-def perceived_cases(noise: float, captures: int, frames: int, mpeg7_dir: Path, seed: int = 0):
+def student_capture(capture, noise: float, seed: int):
+    """The capture with each frame's points moved by Student-t errors and pixels dropped
+    (`--sensor student`, module docstring)."""
+    rng = np.random.default_rng(seed)
+    frames = []
+    for frame in capture.frames:
+        xyz = frame.xyz_mm.astype(np.float64)
+        scale = noise * np.array([3.5, 3.5, 4.0])  # optical frame: z is the range
+        xyz = xyz + rng.standard_t(3, xyz.shape) * scale
+        xyz[rng.random(xyz.shape[:2]) < 0.05 * noise] = np.nan
+        frames.append(dataclasses.replace(frame, xyz_mm=xyz.astype(np.float32)))
+    return dataclasses.replace(capture, frames=tuple(frames))
+
+
+def perceived_cases(noise: float, captures: int, frames: int, mpeg7_dir: Path, seed: int = 0,
+                    sensor: str = "sr4000"):  # fmt: skip
     """(object id, truth, perceived polygon, bound mm, fused sigma mm) of each usable capture."""
     rng = np.random.default_rng(seed)
     for obj in object_set(random_per_group=2, n_mpeg7=4, mpeg7_dir=mpeg7_dir):
@@ -40,8 +61,11 @@ def perceived_cases(noise: float, captures: int, frames: int, mpeg7_dir: Path, s
             pose = np.array([300 + rng.uniform(-10, 10), rng.uniform(-10, 10),
                              rng.uniform(0, 2 * np.pi)])  # fmt: skip
             s = int(rng.integers(2**31))
+            scale = noise if sensor == "sr4000" else 0.0
             cap = simulate_capture(obj.polygon, pose, height_mm=obj.height_mm, seed=s,
-                                   n_frames=frames, noise=NoiseModel(scale=noise))  # fmt: skip
+                                   n_frames=frames, noise=NoiseModel(scale=scale))  # fmt: skip
+            if sensor == "student":
+                cap = student_capture(cap, noise, s)
             try:
                 seen = perceive(cap, options=PerceptionOptions(seed=s))
             except CaptureError:
@@ -59,18 +83,19 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=64)
     ap.add_argument("--frames", type=int, default=20)
     ap.add_argument("--mpeg7-dir", type=Path, default=MPEG7_DIR)
+    ap.add_argument("--sensor", choices=("sr4000", "student"), default="sr4000")
     ap.add_argument("--noise", type=float, nargs="+", default=[0.0, 1.0, 2.0])
     ap.add_argument("--scale", type=float, default=SamplerSettings.scale)
     ap.add_argument("--outward", type=float, default=SamplerSettings.outward)
     ap.add_argument("--length", type=float, default=SamplerSettings.length_mm)
     args = ap.parse_args()
     settings = SamplerSettings(scale=args.scale, outward=args.outward, length_mm=args.length)
-    print(f"sampler {settings}, K = {args.samples}")
+    print(f"sampler {settings}, K = {args.samples}, sensor {args.sensor}")
     for noise in args.noise:
         t0 = time.perf_counter()
         cover = {lv: [] for lv in LEVELS}
         for _, truth, seen, bound, sigma in perceived_cases(
-            noise, args.captures, args.frames, args.mpeg7_dir
+            noise, args.captures, args.frames, args.mpeg7_dir, sensor=args.sensor
         ):
             samples = sample_outlines(seen, args.samples, bound_mm=bound, pose_sigma_mm=sigma,
                                       settings=settings, seed=1)  # fmt: skip
