@@ -1,20 +1,21 @@
 """Samples of the true outline a capture allows: a boundary perturbation model.
 
 Method (a Gaussian boundary perturbation model fitted to perception's error): the perceived
-outline is resampled every `spacing_mm` of arc length, and each sample point is displaced
-along the outline's outward normal by a draw of a periodic Gaussian process in arc length s,
+outline is resampled every `spacing_mm` of arc length, and each sample point is displaced along
+the outline's outward normal by a draw of a periodic Gaussian process in arc length s,
 
-    δ(s) = μ_out(s) + σ_n(s) z(s),   z ~ GP(0, exp(−Δs² / (2 ℓ²))),
+    δ(s) = μ_out(s) + σ_n(s) z(s),   z ~ GP(0, exp(−c(Δs)² / (2 ℓ²))),
 
-then the whole outline is moved by a rigid pose error (dx, dy, dθ) ~ N(0, σ_pose²) about its
-centroid. σ_n comes from a per-vertex covariance Σ_i (mm², (N, 2, 2)) when perception
-publishes one (σ_n² = n_iᵀ Σ_i n_i at the nearest vertex), otherwise from the error bound:
-the bound stands for the 95th percentile of the boundary error, so σ_n = `scale` · bound /
-1.96 (a half-normal's 95th percentile is 1.96 σ). Perception misses thin parts (a spike thinner
-than a top-view cell or two leaves no trace), and it rounds convex corners, so the truth lies
-more often outside the perceived outline than inside: μ_out = `outward` · σ_n shifts the draws
-outwards. `scale`, `outward` and ℓ are fitted on the robustness objects
-(benchmarks/outline_sample_coverage.py measures the coverage they give).
+(c: the chord of arc Δs on a circle as long as the outline, ≈ Δs), then the whole outline is
+moved by a rigid pose error (dx, dy, dθ) ~ N(0, σ_pose²) about its centroid. σ_n comes from a
+per-vertex covariance Σ_i (mm², (N, 2, 2)) when perception publishes one (σ_n² = n_iᵀ Σ_i n_i
+at the nearest vertex), otherwise from the error bound: the bound stands for the 95th
+percentile of the boundary error, so σ_n = `scale` · bound / 1.96 (a half-normal's 95th
+percentile is 1.96 σ). Perception misses thin parts (a spike thinner than a top-view cell or
+two leaves no trace), and it rounds convex corners, so the truth lies more often outside the
+perceived outline than inside: μ_out = `outward` · σ_n shifts the draws outwards. `scale`,
+`outward` and ℓ are fitted on the robustness objects (benchmarks/outline_sample_coverage.py
+measures the coverage they give).
 
 Samples are shapely polygons in the capture's (table) frame; a draw whose boundary crosses
 itself is repaired (a zero buffer, its largest part kept).
@@ -116,12 +117,14 @@ def _outward_normals(points: np.ndarray) -> np.ndarray:
 
 @lru_cache(maxsize=64)
 def _factor(m: int, spacing_mm: float, length_mm: float) -> np.ndarray:
-    """Lower Cholesky factor (m, m) of the periodic GP's correlation at m points."""
+    """Lower Cholesky factor (m, m) of the periodic GP's correlation at m points: the squared
+    exponential of the chord between them on a circle of the outline's length (positive
+    definite; ≈ the arc length Δs for Δs well below the perimeter)."""
     j = np.arange(m)
-    d = np.minimum(j, m - j) * spacing_mm
-    row = np.exp(-(d**2) / (2 * length_mm**2))
+    chord = m * spacing_mm / np.pi * np.sin(np.pi * j / m)
+    row = np.exp(-(chord**2) / (2 * length_mm**2))
     cov = row[np.abs(j[:, None] - j[None, :])]
-    return cholesky(cov + 1e-6 * np.eye(m), lower=True)
+    return cholesky(cov + 1e-4 * np.eye(m), lower=True)
 
 
 def _correlated(m: int, spacing_mm: float, length_mm: float, n: int, rng) -> np.ndarray:
