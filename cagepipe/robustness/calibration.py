@@ -19,7 +19,7 @@ from cagepipe.files import atomic_path
 from cagepipe.robustness.chance_method import METHOD
 from cagepipe.stats import wilson
 
-BINS = np.linspace(0.0, 1.0, 11)
+BINS = np.round(np.linspace(0.0, 1.0, 11), 1)
 
 
 def _observed(trials: pd.DataFrame) -> pd.DataFrame:
