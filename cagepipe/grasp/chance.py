@@ -9,11 +9,12 @@ Candidates (table frame, one-actuator hand):
 
 Every candidate is scored on K = `samples` outlines drawn from perception's error
 (`sensing.outline_samples`) by the outcome model (`grasp.outcome_model`: descent clear and
-squeeze held), and the best is chosen (most successes; ties: certified cages first, then the
-wider clearance of the perceived outline). Choosing the best of many candidates on the same
-samples flatters it, so its estimate rests on `confirm_samples` fresh samples: the success
-fraction there and its 95 % Wilson interval (`stats.wilson`). The plan is accepted when the
-interval's lower end is at least `min_success`; otherwise refused with the estimate.
+squeeze held), and the best is chosen (most successes; ties: the wider finger clearance of the
+perceived outline, which also tolerates execution error, then certified cages first). Choosing
+the best of many candidates on the same samples flatters it, so its estimate rests on
+`confirm_samples` fresh samples: the success fraction there and its 95 % Wilson interval
+(`stats.wilson`). The plan is accepted when the interval's lower end is at least `min_success`;
+otherwise refused with the estimate.
 """
 
 from __future__ import annotations
@@ -191,7 +192,7 @@ def plan_chance(
     _, held = predict(list(ranking.outlines), hand, candidates)
     wins = held.sum(axis=1)
     clearance = _clearance_mm(polygon, hand, candidates)
-    order = np.lexsort((-clearance, [k != CERTIFIED for k in kinds], -wins))
+    order = np.lexsort(([k != CERTIFIED for k in kinds], -np.round(clearance, 6), -wins))
     best = int(order[0])
     confirm = sample_outlines(polygon, opt.confirm_samples, **draw, seed=rng)
     _, ok = predict(list(confirm.outlines), hand, candidates[best : best + 1])

@@ -9,7 +9,7 @@ from cagepipe.cli import main
 from cagepipe.errors import PlanError
 from cagepipe.geometry.formation import Hand
 from cagepipe.geometry.polygon import Polygon
-from cagepipe.grasp.chance import CERTIFIED, ChanceOptions, plan_chance
+from cagepipe.grasp.chance import CERTIFIED, WIDE, ChanceOptions, plan_chance
 from cagepipe.grasp.plan_file import read_plan
 from cagepipe.stats import wilson
 
@@ -45,12 +45,16 @@ def test_an_object_the_fingers_land_on_in_most_samples_is_refused():
     assert rough.success < 0.5 and not rough.accepted
 
 
-def test_a_certified_cage_is_a_candidate_and_wins_ties():
+def test_a_certified_cage_is_a_candidate_and_ties_go_to_the_clearer_descent():
     block = _square(40.0)
-    cage = np.array([[300.0, 0.0, 0.0, 60.0]])
+    cage = np.array([[300.0, 0.0, 0.0, 80.0]])  # as clear as the best wide descent
     options = ChanceOptions(samples=8, confirm_samples=40, n_orientations=4)
     plan = plan_chance(block, HAND, bound_mm=0.5, certified_pregrasps=cage, options=options)
     assert plan.kind == CERTIFIED and plan.pregrasp == tuple(cage[0])
+    assert plan.n_candidates == 1 + 4 * 7
+    narrow = plan_chance(block, HAND, bound_mm=0.5, options=options,
+                         certified_pregrasps=np.array([[300.0, 0.0, 0.0, 60.0]]))  # fmt: skip
+    assert narrow.kind == WIDE and narrow.pregrasp[3] == 80.0  # the clearer of equals
     assert plan.to_json()["rests_on"].startswith("outline samples")
 
 
