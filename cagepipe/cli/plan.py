@@ -45,11 +45,14 @@ def run_plan(args: argparse.Namespace) -> int:
         supersample=supersample,
         certify=Refinement() if options.certify else None,
     )
+    certified = result
+    if args.chance is not None:
+        result = _chance(args, polygon, certified, options)
     content = plan.write_plan(args.out, result)
     if args.rerun:
         item = args.item or Path(args.polygon).stem
         with viz.recording(args.rerun, item, viz.plan_blueprint()) as rec:
-            viz.log_plan(rec, result)
+            viz.log_plan(rec, certified)
     print(json.dumps({k: content[k] for k in ("verdict", "reason", "pregrasp", "elapsed_ms")}))
     return 0
 
@@ -93,10 +96,10 @@ def _check_against_maps(args: argparse.Namespace, options, maps) -> None:
                 f"were made with {_shown(made[dest])}; drop the flag (the maps' value is used)"
             )
     asked = {
-        "plan.fixed_distance_mm": (options.hand.fixed_distance_mm, hand.fixed_distance_mm),
-        "plan.width_min_mm": (options.hand.width_min_mm, hand.width_min_mm),
-        "plan.width_max_mm": (options.hand.width_max_mm, hand.width_max_mm),
-        "plan.finger_radius_mm": (options.hand.finger_radius_mm, hand.finger_radius_mm),
+        "hand.fixed_distance_mm": (options.hand.fixed_distance_mm, hand.fixed_distance_mm),
+        "hand.width_min_mm": (options.hand.width_min_mm, hand.width_min_mm),
+        "hand.width_max_mm": (options.hand.width_max_mm, hand.width_max_mm),
+        "hand.finger_radius_mm": (options.hand.finger_radius_mm, hand.finger_radius_mm),
         "plan.square": (options.hand.square, hand.square),
         "plan.certified": (options.certified, maps.certified),
         "grid.nx_boxes": (g.nx_boxes, grid.nx),
@@ -118,6 +121,22 @@ def _shown(value: object) -> str:
     if isinstance(value, tuple):
         return ",".join(_shown(v) for v in value)
     return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def _chance(args: argparse.Namespace, polygon, certified, options):
+    """`plan --chance [MM]`: the certified plan with the chance plan on top (`grasp.chance`)."""
+    from cagepipe.errors import PlanError
+    from cagepipe.grasp.chance import plan_chance
+    from cagepipe.grasp.chance_file import ChancePlanFile, certified_pregrasps, error_model
+
+    try:
+        bound = None if args.chance == "file" else float(args.chance)
+    except ValueError:
+        raise PlanError(f"--chance takes a bound in mm, got {args.chance!r}") from None
+    model = error_model(args.polygon, bound)
+    chance = plan_chance(polygon, certified.maps.hand, **model, options=options.chance,
+                         certified_pregrasps=certified_pregrasps(certified))  # fmt: skip
+    return ChancePlanFile(certified, chance)
 
 
 def _run_robust(args: argparse.Namespace, polygon, options) -> int:
@@ -178,6 +197,16 @@ def _add_plan(sub: argparse._SubParsersAction) -> None:
         metavar="MM",
         help="certify the cage for every outline within ±MM of the polygon (default MM: the "
         "perceived polygon's error_bound_mm)",
+    )
+    p.add_argument(
+        "--chance",
+        nargs="?",
+        const="file",
+        default=None,
+        metavar="MM",
+        help="plan the pre-grasp with the best estimated success over outline samples of "
+        "perception's error (bound MM; default: the perceived polygon file's error model); "
+        "accepted when its 95 %% interval's lower end is >= plan.min_success",
     )
     p.add_argument("--out", required=True, metavar="PLAN.json")
     p.add_argument(

@@ -26,6 +26,7 @@ from cagepipe.grasp import certified as certified_selection
 from cagepipe.grasp.antipodal import plan_antipodal
 from cagepipe.grasp.plan import PLANNED, Plan, plan_grasp
 from cagepipe.grasp.robust import RobustPlan, plan_robust
+from cagepipe.robustness import chance_method
 from cagepipe.robustness.options import RobustnessOptions
 from cagepipe.robustness.scoring import METHODS
 from cagepipe.robustness.wide import widest_opening
@@ -56,6 +57,7 @@ class PlannedGrasp:
     jaw: object = None  # the antipodal JawGrasp
     proof: str | None = None  # the certifier's answer (caging plans)
     opening_limit: str | None = None  # caging_wide: what limits its opening (`wide.Opening`)
+    chance: object = None  # caging_chance: its `grasp.chance.ChancePlan`
 
 
 def _proof(plan: Plan) -> str | None:
@@ -125,6 +127,17 @@ def _robust_grasp(plan: RobustPlan | str) -> PlannedGrasp:
     )  # fmt: skip
 
 
+def _chance_grasp(seen: Seen, hand: Hand, optimal, options: RobustnessOptions) -> PlannedGrasp:
+    """caging_chance (`robustness.chance_method`): accepted on its Wilson lower bound."""
+    c = chance_method.plan_method(seen.polygon, seen.bound_mm, hand, optimal, options.chance)
+    ms = c.elapsed_ms + (0.0 if isinstance(optimal, str) else optimal.elapsed_ms["total"])
+    x, y, theta, width = c.pregrasp
+    reason = "" if c.accepted else c.reason
+    proof = _proof(optimal) if isinstance(optimal, Plan) else None
+    return PlannedGrasp(c.accepted, reason, np.array([x, y, theta]), None, width,
+                        hand.width_min_mm, plan_ms=ms, proof=proof, chance=c)  # fmt: skip
+
+
 def plan_methods(
     seen: Seen, options: RobustnessOptions, grid: Grid, rng: np.random.Generator
 ) -> dict[str, PlannedGrasp]:
@@ -151,6 +164,7 @@ def plan_methods(
         "caging_robust": _robust_grasp(made["robust"]),
     }
     out["caging_wide"] = _wide_grasp(out["caging_optimal"], seen.polygon, hand)
+    out[chance_method.METHOD] = _chance_grasp(seen, hand, made["optimal"], options)
     opt = made["optimal"]
     if isinstance(opt, Plan) and opt.verdict == PLANNED:
         q, margin = _random_certified(opt, rng)

@@ -50,6 +50,7 @@ from cagepipe.files import atomic_path
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.grasp.antipodal import close_jaws
 from cagepipe.physics.pick import PhysicsSettings
+from cagepipe.robustness import chance_method
 from cagepipe.robustness.conditions import Condition, ExecutionDraw, conditions
 from cagepipe.robustness.methods import PlannedGrasp, Seen, plan_methods
 from cagepipe.robustness.objects import TargetObject, read_objects
@@ -213,7 +214,7 @@ def _trial(method, grasp: PlannedGrasp, truth, error, hand, true_cages, options,
     row = dict.fromkeys(CRITERIA, None)
     row |= {
         "accepted": grasp.accepted,
-        "geometric_success": None if method == "caging_wide" else False,
+        "geometric_success": None if method in ("caging_wide", chance_method.METHOD) else False,
         "physics_success": False,
         "physics_failure": None,
         "physics_reason": "",
@@ -222,6 +223,12 @@ def _trial(method, grasp: PlannedGrasp, truth, error, hand, true_cages, options,
         "proof": grasp.proof,
         "opening_limit": grasp.opening_limit,
     }
+    if grasp.chance is not None:
+        observed = None
+        if options.physics and not grasp.accepted:  # accepted: the trial's own pick
+            observed = chance_method.observed_success(grasp.chance, truth, model, error, hand,
+                                                      settings)  # fmt: skip
+        row |= chance_method.columns(grasp.chance, observed)
     if not grasp.accepted:
         return row, None
     criteria = ANTIPODAL_CRITERIA if method == "antipodal" else CAGING_CRITERIA
@@ -254,7 +261,7 @@ def _trial(method, grasp: PlannedGrasp, truth, error, hand, true_cages, options,
     else:
         formation = hand.formation(grasp.pregrasp_width_mm)
         fingers = (formation.fingers_at(grasp.q_mm_rad), formation.fingers_at(q_exec))
-        if method != "caging_wide":
+        if method not in ("caging_wide", chance_method.METHOD):
             score = true_cages[hand].score(grasp.width_index, q_exec)
             row |= {
                 "collision_free": score.collision_free,
@@ -278,6 +285,8 @@ def _trial(method, grasp: PlannedGrasp, truth, error, hand, true_cages, options,
             "physics_reason": outcome.reason if outcome.failure else "",
             "moved_in_hand_mm": outcome.moved_in_hand_mm,
         }
+        if grasp.chance is not None:
+            row["observed_success"] = row["physics_success"]
     else:
         row["physics_success"] = None
     failed = row["geometric_success"] is False or row["physics_success"] is False
@@ -310,6 +319,7 @@ _COLUMNS = (
     "centroid_error_mm",
     "width_mm",
     "opening_limit",
+    *chance_method.COLUMNS,
     "plan_x_mm",
     "plan_y_mm",
     "plan_theta_rad",
@@ -333,7 +343,8 @@ _COLUMNS = (
 
 def _table(rows: list[dict]) -> pd.DataFrame:
     df = pd.DataFrame(rows).reindex(columns=list(_COLUMNS))
-    for c in (*CRITERIA, "accepted", "geometric_success", "physics_success", "perceived"):
+    for c in (*CRITERIA, "accepted", "geometric_success", "physics_success", "perceived",
+              "observed_success"):  # fmt: skip
         df[c] = df[c].astype("boolean")
     return df
 
