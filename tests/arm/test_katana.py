@@ -1,7 +1,5 @@
 """Katana model: FK against the shared katana_driver URDF, top-down IK, every limit caught."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -15,8 +13,9 @@ from cagepipe.arm.joint_limits import (
 from cagepipe.arm.katana import LINK_NAMES, Katana, TopDownPose, pose_error
 from cagepipe.arm.urdf import UrdfArm
 from cagepipe.errors import InputFileError, KinematicsError
+from tests.paths import KATANA_URDF
 
-URDF = Path(__file__).resolve().parents[2] / "shared/data/katana/katana_450_6m90a.urdf"
+URDF = KATANA_URDF
 needs_urdf = pytest.mark.skipif(not URDF.is_file(), reason=f"shared URDF {URDF} not present")
 ARM = Katana(tool_length_mm=90.0)
 MID_RAD = (LOWER_RAD + UPPER_RAD) / 2

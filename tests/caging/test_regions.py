@@ -5,8 +5,6 @@ the reference (tests/cage_reference.py) builds every box of the 150 × 150 × 14
 definition and labels it with scipy. They must agree box for box on the study's shapes.
 """
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -19,9 +17,9 @@ from cagepipe.errors import GridError
 from cagepipe.geometry.formation import Formation, basic_design_grid, rectangle
 from cagepipe.shapes import mpeg7_files, random_shape, read_silhouette, silhouette_polygon
 from tests.cage_reference import reference_cage_test, reference_regions
+from tests.paths import MPEG7
 
 GRID = Grid()
-MPEG7 = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "mpeg7"
 STUDY_SEEDS = {"a": 1, "b": 2, "c": 3}  # workflow/config.yaml shapes.random_seeds
 FORMATIONS = basic_design_grid()  # the 20 (w, h) of the basic design, mm
 SQUARES = [(s, s) for s in (16, 32, 48, 64, 80)]

@@ -20,8 +20,8 @@ from cagepipe.caging.regions import cage_test
 from cagepipe.cli import main
 from cagepipe.geometry.formation import rectangle
 from cagepipe.study.claims import tiny_or_thin_claim
+from tests.paths import REPO
 
-REPO = Path(__file__).resolve().parents[1]
 SMALL = REPO / "tests" / "configs" / "study-small.yaml"
 
 

@@ -1,7 +1,6 @@
 """`cagepipe replay`: plan files → report.json (+ driver files, Rerun log)."""
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,8 +14,9 @@ from cagepipe.arm.urdf import UrdfArm
 from cagepipe.cli import main
 from cagepipe.errors import PlanError
 from cagepipe.geometry.formation import Hand
+from tests.paths import REPO
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = REPO
 PLANS = ROOT / "tests/data/plans"
 URDF = ROOT.parent / "shared/data/katana/katana_450_6m90a.urdf"
 REQUIRED = {"driver", "reached", "pregrasp_error_mm", "pregrasp_error_deg", "limit_violations"}

@@ -24,8 +24,9 @@ from cagepipe.grasp.squeeze import HELD
 from cagepipe.robustness.conditions import ExecutionDraw
 from cagepipe.robustness.wide import sweep_clearance
 from cagepipe.study import wilson
+from tests.paths import REPO
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = REPO
 MPEG7 = ROOT.parent / "shared" / "data" / "mpeg7"
 GRID = Grid(98, 98, 72, 130.0)  # coarse: 2.65 mm cells, 5° in θ
 STEP_MM = 5.0

@@ -16,8 +16,8 @@ from rerun.chunk import RrdReader
 from cagepipe import shapes
 from cagepipe.cli import main
 from cagepipe.errors import InputFileError, PolygonError
+from tests.paths import MPEG7
 
-MPEG7 = Path(__file__).resolve().parents[2] / "shared" / "data" / "mpeg7"
 needs_mpeg7 = pytest.mark.skipif(not MPEG7.is_dir(), reason="MPEG-7 images not present")
 
 
