@@ -23,7 +23,7 @@ from mcap.writer import Writer
 from cagepipe import shapes
 from cagepipe.cli import main
 from cagepipe.geometry.polygon import Polygon
-from cagepipe.sensing import capture_writer, sr4000
+from cagepipe.sensing import capture_messages, capture_writer, sr4000
 
 PLAN = Path(__file__).parent / "data" / "plans" / "shape_square.json"
 SQUARE = {"vertices": [[-20, -20], [20, -20], [20, 20], [-20, 20]]}
@@ -122,7 +122,11 @@ def _round_two_inputs(d: Path, plan: dict, formations: dict, form: dict, obj: di
     ring = np.round(np.c_[30 * np.cos(angles), 30 * np.sin(angles)], 4).tolist()
     (d / "many_vertices.json").write_text(json.dumps({"vertices": ring}))
     square = Polygon(np.array(SQUARE["vertices"]))
-    with mock.patch.object(capture_writer, "quaternion_xyzw", return_value=np.zeros(4)):
+    zero = {"return_value": np.zeros(4)}
+    with (
+        mock.patch.object(capture_messages, "quaternion_xyzw", **zero),
+        mock.patch.object(capture_writer, "quaternion_xyzw", **zero),
+    ):
         capture_writer.write_capture(
             d / "zero_tf.mcap", sr4000.simulate_capture(square, n_frames=1)
         )

@@ -421,9 +421,9 @@ CASES = {
     ),
     "plan-cspace-hand-config": (
         "plan --polygon {i}/square.json --cspace {i}/maps.npz --out {o}/p.json "
-        '--options {{"plan":{{"fixed_distance_mm":20}},"grid":{{"nx_boxes":40,"ny_boxes":40,'
+        '--options {{"hand":{{"fixed_distance_mm":20}},"grid":{{"nx_boxes":40,"ny_boxes":40,'
         '"ntheta_boxes":16}}}}',
-        r"plan\.fixed_distance_mm = 20 contradicts --cspace .*maps\.npz, made with 30",
+        r"hand\.fixed_distance_mm = 20 contradicts --cspace .*maps\.npz, made with 30",
     ),
     "replay-polygon-and-plan-frames": (
         "replay --plan {i}/plan_placed_frame.json --polygon {i}/pose.json --driver sim --out {o}",
