@@ -17,6 +17,7 @@ include: "workflow/rules/plan.smk"
 include: "workflow/rules/study.smk"
 include: "workflow/rules/replay.smk"
 include: "workflow/rules/robustness.smk"
+include: "workflow/rules/docs.smk"
 
 
 rule all:

@@ -40,6 +40,7 @@ VERBS = {
     "plan": ("plan", "_add_plan", "grasp plan by caging with the one-actuator hand"),
     "replay": ("replay", "_add_replay", "replay a grasp plan on the Katana (sim or ros2 MCAP)"),
     "robustness": ("robustness", "_add_robustness", "grasp robustness under SR4000 noise"),
+    "report": ("report", "_add_report", "result pages of docs/results/ from results/"),
 }
 
 
