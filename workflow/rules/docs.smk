@@ -1,7 +1,9 @@
 # Result pages: docs/results/*.md written from results/ by `cagepipe report pages`, each
-# stamped with the commit and the date. Target `docs` runs the default target first; a long
-# run's page (sweep_full, certified, certified_design, robustness_full) is rewritten when its
-# results exist, and kept as it is when they do not.
+# stamped with the commit and the date. Target `docs` runs the default target first. A long
+# run's page (sweep_full, certified, certified_design, robustness_full) is rewritten when that
+# run's results exist and kept as it is when they do not. Those results are not inputs, so
+# `snakemake docs` never starts a long run; their modification times are a param, so the pages
+# are rewritten after a long run changes them (run the long target, then `docs`).
 
 DOCS_LONG_RUN_RESULTS = [
     "results/study/sweep_full/claims.csv",
@@ -13,8 +15,7 @@ DOCS_LONG_RUN_RESULTS = [
 
 rule docs:
     input:
-        default=all_targets(),
-        long_runs=[path for path in DOCS_LONG_RUN_RESULTS if os.path.exists(path)],
+        all_targets(),
     output:
         study="docs/results/study.md",
         robustness="docs/results/robustness.md",
@@ -23,6 +24,11 @@ rule docs:
         "logs/docs/docs.log",
     params:
         pages=lambda wildcards, output: os.path.dirname(output.study),
+        long_runs=lambda wildcards: [
+            f"{path}@{os.path.getmtime(path):.0f}"
+            for path in DOCS_LONG_RUN_RESULTS
+            if os.path.exists(path)
+        ],
     conda:
         "../envs/cagepipe.yaml"
     shell:
