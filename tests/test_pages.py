@@ -78,6 +78,8 @@ def results(tmp_path: Path) -> Path:
     _benchmark(root / "benchmarks/plan/box.tsv", 2.0, 1.5)
     _benchmark(root / "benchmarks/plan/star_7.tsv", 70.0, 60.0)
     _benchmark(root / "benchmarks/robustness_trials/robustness/box.tsv", 10.0, 8.0)
+    _benchmark(root / "benchmarks/sweep_shard/random_a/0.tsv", 5.0, 4.0)
+    _benchmark(root / "benchmarks/sweep_shard/mpeg7/0.tsv", 5.0, 4.0)
     return root
 
 
@@ -100,6 +102,8 @@ def test_default_pages_carry_the_stamp_and_the_results(results: Path, tmp_path: 
     timings = (out / "timings.md").read_text()
     assert "| `plan` | 2 | 1 min 12 s | 1 min 10 s | 1 min 2 s | 151 |" in timings
     assert "| `robustness_trials/robustness` | 1 | 10.0 s |" in timings
+    assert "| `sweep_shard` | 2 | 10.0 s | 5.0 s | 8.0 s | 151 |" in timings
+    assert "All jobs: 1 min 32 s wall summed, 1 min 18 s CPU." in timings
     assert not list(out.glob(".*part"))
 
 

@@ -186,12 +186,12 @@ def robustness_rates_section(path: Path) -> list[str]:
 
 
 def timings_section(benchmarks: Path) -> list[str]:
-    """Per rule (and per sub-folder, e.g. the experiment) of Snakemake's benchmark TSVs: jobs,
+    """Per rule (robustness rules per experiment) of Snakemake's benchmark TSVs: jobs,
     job wall time summed and at most, CPU time summed and the peak resident memory."""
     groups: dict[str, list[pd.DataFrame]] = {}
     for tsv in sorted(benchmarks.rglob("*.tsv")):
         df = _need(_read_csv_tsv(tsv), ["s", "cpu_time", "max_rss"], tsv)
-        groups.setdefault(tsv.parent.relative_to(benchmarks).as_posix(), []).append(df.iloc[:1])
+        groups.setdefault(_rule_of(tsv.relative_to(benchmarks)), []).append(df.iloc[:1])
     if not groups:
         raise InputFileError(f"{benchmarks}: no benchmark TSV (run the default target first)")
     rows, wall_all, cpu_all = [], 0.0, 0.0
@@ -213,6 +213,17 @@ def timings_section(benchmarks: Path) -> list[str]:
         rows, ["rule", "jobs", "wall, summed", "wall, longest job", "CPU, summed", "peak RSS MB"]
     )
     return [*lines, "", f"All jobs: {duration(wall_all)} wall summed, {duration(cpu_all)} CPU."]
+
+
+EXPERIMENTS = ("robustness", "robustness_full")
+"""Sub-folders of a rule's benchmarks that name an experiment, timed apart."""
+
+
+def _rule_of(relative: Path) -> str:
+    """'plan' for plan/box.tsv, 'study_shard' for study_shard/random_a/0.tsv,
+    'robustness_trials/robustness_full' for robustness_trials/robustness_full/box.tsv."""
+    rule, *rest = relative.parts
+    return f"{rule}/{rest[0]}" if len(rest) > 1 and rest[0] in EXPERIMENTS else rule
 
 
 def _read_csv_tsv(path: Path) -> pd.DataFrame:
