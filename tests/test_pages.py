@@ -99,6 +99,7 @@ def test_default_pages_carry_the_stamp_and_the_results(results: Path, tmp_path: 
     robustness = (out / "robustness.md").read_text()
     assert "| pose 7 mm, physics | 90 / 50 / 45 [10, 60] | 90 / 50 / 45 [10, 60] |" in robustness
     assert "| shape 1×, physics |" in robustness
+    assert "Trials per cell: 30." in robustness
     timings = (out / "timings.md").read_text()
     assert "| `plan` | 2 | 1 min 12 s | 1 min 10 s | 1 min 2 s | 151 |" in timings
     assert "| `robustness_trials/robustness` | 1 | 10.0 s |" in timings

@@ -175,14 +175,18 @@ def robustness_rates_section(path: Path) -> list[str]:
     labels = list(dict.fromkeys(label for label, _ in cells))
     n = df.groupby(["condition", "level", "scoring"])["n"].max()
     lines = [
-        f"Trials per cell: {int(n.min())}–{int(n.max())}. A cell is accepted % / success given "
-        "accepted % / success % [95 % interval of the last, objects resampled].",
+        f"Trials per cell: {_span(int(n.min()), int(n.max()))}. A cell is accepted % / success "
+        "given accepted % / success % [95 % interval of the last, objects resampled].",
         "",
     ]
     return lines + table(
         [[label, *(cells.get((label, m)) for m in methods)] for label in labels],
         ["condition", *methods],
     )
+
+
+def _span(low: int, high: int) -> str:
+    return f"{low}" if low == high else f"{low}–{high}"
 
 
 def timings_section(benchmarks: Path) -> list[str]:
