@@ -89,7 +89,7 @@ plan:
 capture:
   recordings_dir: recordings
   extra_dir: null
-  topic: /swissranger/pointcloud2_raw
+  topic: null  # the driver's /swissranger/pointcloud2_raw, else the distance image
   calibration: null
   simplify_tolerance_mm: 1.5
   max_diameter_mm: 100.0

@@ -350,11 +350,14 @@ def capture_file(wildcards):
 
 
 def perceive_args():
-    """Options of `cagepipe perceive`: its inputs (topic, calibration) and the capture section."""
+    """Options of `cagepipe perceive`: its inputs (topic, calibration) and the capture section.
+
+    A named topic must be in every capture; without one, the driver's point-cloud topic is read,
+    else the cloud is rebuilt from the distance image."""
     c = config["capture"]
-    calib = f" --calibration {shlex.quote(repo_path(c['calibration']))}" if c["calibration"] else ""
-    options = shlex.quote(stage_options("capture"))
-    return f"--topic {shlex.quote(c['topic'])}{calib} --options {options}"
+    topic = f"--topic {shlex.quote(c['topic'])} " if c["topic"] else ""
+    calib = f"--calibration {shlex.quote(repo_path(c['calibration']))} " if c["calibration"] else ""
+    return f"{topic}{calib}--options {shlex.quote(stage_options('capture'))}"
 
 
 def capture_targets():

@@ -293,9 +293,9 @@ properties:
         type: [string, "null"]
         default: null
       topic:
-        description: point-cloud topic (sensor_msgs PointCloud2 or foxglove.PointCloud)
-        type: string
-        default: /swissranger/pointcloud2_raw
+        description: point-cloud topic (sensor_msgs PointCloud2 or foxglove.PointCloud) that every capture must hold, or null for the driver's /swissranger/pointcloud2_raw, falling back to the distance image when a capture lacks it
+        type: [string, "null"]
+        default: null
       calibration:
         description: camera extrinsics YAML used instead of /tf_static (parent_frame, child_frame, translation_m, rotation_xyzw), or null
         type: [string, "null"]
