@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 from cagepipe.arm.options import ReplayOptions
+from cagepipe.caging.certify.options import CertifyOptions
 from cagepipe.cli import build_parser
 from cagepipe.cli.args import grid_options, plan_options
 from cagepipe.errors import ConfigError
@@ -25,6 +26,7 @@ SCHEMA = yaml.safe_load((REPO / "workflow/schemas/config.schema.yaml").read_text
 CONFIG = yaml.safe_load((REPO / "workflow/config.yaml").read_text())
 STAGES = {
     "capture": PerceptionOptions,
+    "certify": CertifyOptions,
     "grid": GridOptions,
     "plan": PlanOptions,
     "replay": ReplayOptions,

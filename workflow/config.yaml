@@ -82,6 +82,8 @@ plan:
   width_step_mm: 2.0
   certified: false
   certify: true
+certify:
+  delta_mm: 0.05
 capture:
   recordings_dir: recordings
   extra_dir: null

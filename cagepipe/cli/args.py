@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from cagepipe.caging.certify.options import CertifyOptions
 from cagepipe.grasp.options import PlanOptions
 from cagepipe.options import GridOptions, from_section, section_from_json
 
@@ -33,6 +34,28 @@ def add_options_argument(parser: argparse.ArgumentParser) -> None:
         default=None,
         metavar="JSON",
         help='config sections as JSON, e.g. \'{"grid": {...}, "plan": {...}}\'; flags override',
+    )
+
+
+def add_certify_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--delta-mm``: the certification tolerance (overrides ``certify.delta_mm``)."""
+    parser.add_argument(
+        "--delta-mm",
+        type=float,
+        default=None,
+        metavar="MM",
+        help="certification tolerance δ: cages hold with fingers thinner by δ, what is neither "
+        "a cage nor an exact escape is marginal (default: config certify.delta_mm, 0.05)",
+    )
+
+
+def certify_options(args: argparse.Namespace) -> CertifyOptions:
+    """CertifyOptions of config section ``certify`` (from ``--options``), ``--delta-mm`` on top."""
+    return from_section(
+        CertifyOptions,
+        section_from_json(args.options, name="certify"),
+        name="certify",
+        delta_mm=getattr(args, "delta_mm", None),
     )
 
 

@@ -10,7 +10,9 @@ from cagepipe.caging.certify import certify_verdict
 from cagepipe.caging.cspace import offline_map
 from cagepipe.caging.regions import cage_test
 from cagepipe.cli.args import (
+    add_certify_arguments,
     add_grid_arguments,
+    certify_options,
     grid_options,
     pair,
 )
@@ -55,12 +57,13 @@ def run_cage(args: argparse.Namespace) -> int:
     n_b, certified = g.n_b_boxes, bool(args.certified)
     w, h = args.formation
     omap = offline_map(rectangle(w, h, args.finger_radius), g.grid, supersample=g.supersample)
+    refinement = certify_options(args).refinement
 
     def verdict(polygon) -> dict:
         result = cage_test(polygon, omap, n_b=n_b, certified=certified)
         out = result.to_json()
         if args.certify:
-            out.update(certify_verdict(polygon, omap.formation, result))
+            out.update(certify_verdict(polygon, omap.formation, result, refinement=refinement))
         return out
 
     if args.polygon:
@@ -111,6 +114,7 @@ def _add_cage(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--certify",
         action="store_true",
-        help="certify the largest region on refined grids: proof cage | escape | undecided",
+        help="certify the largest region on refined grids: proof cage | escape | marginal",
     )
+    add_certify_arguments(p)
     p.set_defaults(handler=run_cage)

@@ -7,9 +7,10 @@ import json
 from pathlib import Path
 
 from cagepipe import viz
-from cagepipe.caging.certify import Refinement
 from cagepipe.cli.args import (
+    add_certify_arguments,
     add_hand_arguments,
+    certify_options,
     grid_options,
     plan_options,
 )
@@ -40,7 +41,7 @@ def run_plan(args: argparse.Namespace) -> int:
         certified=certified,
         maps=maps,
         supersample=supersample,
-        certify=Refinement() if options.certify else None,
+        certify=certify_options(args).refinement if options.certify else None,
     )
     content = plan.write_plan(args.out, result)
     if args.rerun:
@@ -118,6 +119,7 @@ def _add_plan(sub: argparse._SubParsersAction) -> None:
         help="plan only proven cages (refined-grid certification), the largest certified margin"
         " (default: on; --no-certify plans on the coarse certified check)",
     )
+    add_certify_arguments(p)
     p.add_argument("--rerun", default=None, metavar="R.rrd", help="write a Rerun log here")
     p.add_argument("--item", default=None, help="recording id (default: the polygon file stem)")
     add_hand_arguments(p)

@@ -31,7 +31,7 @@ rule plan:
         "results/benchmarks/plan/{capture}.tsv"
     params:
         env=RERUN_ENV,
-        options=stage_options("plan", "grid"),
+        options=stage_options("plan", "grid", "certify"),
         rerun=rerun_arg,
     conda:
         "../envs/cagepipe.yaml"

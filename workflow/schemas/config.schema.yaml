@@ -249,9 +249,23 @@ properties:
       certify:
         description: >
           plan only proven cages (each candidate region certified on refined local grids:
-          proof cage / escape / undecided) at the largest certified margin
+          proof cage / escape / marginal, section certify) at the largest certified margin
         type: boolean
         default: true
+  certify:
+    description: certification where a verdict drives a robot (plans, cage --certify)
+    type: object
+    default: {}
+    properties:
+      delta_mm:
+        description: >
+          tolerance δ (mm, about a finger's manufacturing tolerance): a proven cage holds with
+          every finger thinner by δ, an escape is an exact path, and what is neither is
+          marginal (an escape proven for fingers thinner by at most 2δ); the finest grid
+          follows from δ, so no answer is left undecided by the grids
+        type: number
+        minimum: 0.01
+        default: 0.05
   capture:
     description: SR4000 captures and perception (target perceive)
     type: object

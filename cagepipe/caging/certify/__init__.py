@@ -1,4 +1,5 @@
-"""Multi-resolution cage certification: proven cage, proven escape, or undecided at a floor.
+"""Multi-resolution cage certification: proven cage, proven escape, or (to a tolerance δ)
+marginal, else undecided at a floor.
 
 The coarse caging test decides at box centres (plain rule: false cages through sub-box
 passages) or with whole-box margins on one coarse grid (certified rule: true cages rejected).
@@ -31,6 +32,8 @@ from cagepipe.caging.certify.answers import (
     CAGE,
     ESCAPE,
     FREE,
+    MARGINAL,
+    MARGINAL_FACTOR,
     UNCERTAIN,
     UNDECIDED,
     WALL,
@@ -48,6 +51,8 @@ __all__ = [
     "CAGE",
     "ESCAPE",
     "FREE",
+    "MARGINAL",
+    "MARGINAL_FACTOR",
     "UNCERTAIN",
     "UNDECIDED",
     "WALL",

@@ -17,7 +17,16 @@ if TYPE_CHECKING:
 
 CAGE = "cage"
 ESCAPE = "escape"
+MARGINAL = "marginal"
 UNDECIDED = "undecided"
+
+# c of a δ-complete certification: a marginal answer proves an escape for fingers thinner by
+# at most c·δ. The floor is the first level whose finger margins are ρ ≤ (c - 1)·δ/2, on exact
+# distances. A floor box that is no wall for fingers thinner by δ has a centre gap above
+# -δ - ρ, so every configuration in it has a gap above -δ - 2ρ ≥ -c·δ. A leak through floor
+# boxes is then an escape for fingers thinner by c·δ. The search ends at the floor with a
+# cage, an exact escape or that proof, and c = 2 keeps the floor at ρ ≤ δ/2.
+MARGINAL_FACTOR = 2.0
 
 WALL, UNCERTAIN, FREE = 0, 1, 2
 
@@ -51,6 +60,13 @@ class Refinement:
     polish_levels, polish_boxes : int
         A proven cage's component is then refined up to `polish_levels` more times while
         it has fewer than `polish_boxes` boxes (more certainly-free volume, larger margins).
+    delta_mm : float or None
+        Tolerance δ of a δ-complete certification (mm, ≥ 0.01): a cage is proven for every
+        finger thinner by δ (walls are boxes where those fingers collide), and the floor
+        follows from δ (`MARGINAL_FACTOR`; the two floors above are not used). A leak through
+        floor boxes with no exact escape is then MARGINAL. None: no tolerance; the answer is
+        UNDECIDED when the floors are reached. Either way the box budgets and `max_rounds`
+        may still stop a search early: UNDECIDED.
     """
 
     start_level: int = 0
@@ -62,6 +78,7 @@ class Refinement:
     leak_reach: int = 3
     max_rounds: int = 16
     escape_chains: int = 64
+    delta_mm: float | None = None
 
     def __post_init__(self) -> None:
         if int(self.start_level) != self.start_level or self.start_level < 0:
@@ -72,14 +89,23 @@ class Refinement:
                 raise CertifyError(f"{name} must be > 0, got {value}")
         if self.max_boxes < 1000:
             raise CertifyError(f"max_boxes must be >= 1000, got {self.max_boxes}")
+        if self.delta_mm is not None and not (np.isfinite(self.delta_mm) and self.delta_mm >= 0.01):
+            raise CertifyError(f"delta_mm must be >= 0.01 mm (or None), got {self.delta_mm}")
         for name in ("max_rounds", "escape_chains"):
             value = getattr(self, name)
             if int(value) != value or value < 1:
                 raise CertifyError(f"{name} must be an integer >= 1, got {value}")
 
-    def levels(self, grid: Grid) -> list[int]:
-        """Levels ℓ from start_level down to the last one not finer than both floors."""
+    def levels(self, grid: Grid, offsets_mm: np.ndarray) -> list[int]:
+        """Levels ℓ from start_level down to the floor: with δ, the first level whose finger
+        margins (fingers at `offsets_mm`, (K, 2)) are ρ ≤ (MARGINAL_FACTOR - 1)·δ/2; else
+        the last one not finer than both floors."""
         last = self.start_level
+        if self.delta_mm is not None:
+            most = (MARGINAL_FACTOR - 1) * self.delta_mm / 2
+            while Level.of(grid, last).margins_mm(offsets_mm).max() > most:
+                last += 1
+            return list(range(self.start_level, last + 1))
         while (
             grid.cell_mm / 2 ** (last + 1) >= self.floor_cell_mm
             and np.degrees(grid.dtheta_rad) / 2 ** (last + 1) >= self.floor_dtheta_deg
@@ -126,6 +152,12 @@ class Level:
             grid.extent_mm,
             -grid.dtheta_rad / 2,
         )
+
+    def margins_mm(self, offsets_mm: np.ndarray) -> np.ndarray:
+        """(K,) ρ_k = (c_ℓ/2)·√2 + 2|f_k|·sin(Δθ_ℓ/4): how far finger k (offset f_k, (K, 2))
+        moves over a box from where the box centre puts it (mm)."""
+        radius = np.hypot(*np.asarray(offsets_mm).T)
+        return self.cell_mm / np.sqrt(2) + 2 * radius * np.sin(self.dtheta_rad / 4)
 
     @property
     def box_volume_mm2_rad(self) -> float:
@@ -199,11 +231,11 @@ class Certificate:
     Attributes
     ----------
     proof : str
-        CAGE, ESCAPE or UNDECIDED.
+        CAGE, ESCAPE, MARGINAL (with δ) or UNDECIDED.
     level : Level
         Level where it was decided (the floor level when undecided).
     region : Region or None
-        The enclosed component (CAGE only).
+        The enclosed component (CAGE only; with δ, enclosed for fingers thinner by δ).
     escape : EscapePath or None
         The confirmed escape (ESCAPE only).
     elapsed_ms : float
@@ -212,6 +244,12 @@ class Certificate:
         escape search found no free configuration: the largest clearance it found in them
         (mm, ≤ 0). Near 0, the cage (if it is one) is closed by an overlap about that small,
         beyond any practical floor.
+    delta_mm : float or None
+        The tolerance δ certified to (`Refinement.delta_mm`).
+    marginal_gap_mm : float or None
+        MARGINAL only: a lower bound (mm, in (-MARGINAL_FACTOR·δ, 0)) on the true fingers'
+        gap along an escape through the leak's floor boxes; fingers thinner by its magnitude
+        escape, so the cage, if it is one, is closed by an overlap below it.
     """
 
     proof: str
@@ -220,6 +258,8 @@ class Certificate:
     escape: EscapePath | None
     elapsed_ms: float
     blocked_clearance_mm: float | None = None
+    delta_mm: float | None = None
+    marginal_gap_mm: float | None = None
 
     @property
     def region_volume_mm2_rad(self) -> float:
@@ -235,6 +275,10 @@ class Certificate:
             "certified_region_volume_mm2_rad": self.region_volume_mm2_rad,
             "certify_ms": round(self.elapsed_ms, 3),
         }
+        if self.delta_mm is not None:
+            out["certify_delta_mm"] = self.delta_mm
+        if self.marginal_gap_mm is not None:
+            out["marginal_gap_mm"] = self.marginal_gap_mm
         if self.escape is not None:
             out["escape_gap_mm"] = self.escape.narrowest_gap_mm
             out["escape_gap_at"] = [float(v) for v in self.escape.narrowest_at]

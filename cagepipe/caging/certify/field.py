@@ -143,15 +143,21 @@ def field_value(field, px, py):
 
 
 @numba.njit(cache=True)
-def box_status(field, offsets, r_f, rho, x, y, th):
-    """WALL, UNCERTAIN or FREE for the box of centre (x, y, θ) and finger margins rho (K,)."""
+def box_status(field, offsets, r_f, rho, delta, exact, x, y, th):
+    """WALL, UNCERTAIN or FREE for the box of centre (x, y, θ) and finger margins rho (K,):
+    a wall when fingers thinner by `delta` collide everywhere in it, free when the true
+    fingers are free everywhere in it. `exact`: exact distances, not the lattice's."""
     c, s = np.cos(th), np.sin(th)
-    err = field.error_mm
+    err = 0.0 if exact else field.error_mm
     status = 2
     for k in range(offsets.shape[0]):
         fx, fy = offsets[k, 0], offsets[k, 1]
-        g = field_value(field, x + c * fx - s * fy, y + s * fx + c * fy) - r_f
-        if g <= -rho[k] - err - 1e-9:
+        px, py = x + c * fx - s * fy, y + s * fx + c * fy
+        if exact:
+            g = signed_distance(field.segments, px, py) - r_f
+        else:
+            g = field_value(field, px, py) - r_f
+        if g + delta <= -rho[k] - err - 1e-9:
             return 0
         if g < rho[k] + err + 1e-9:
             status = 1
@@ -164,6 +170,22 @@ def clearances(segments, offsets, r_f, q):
     out = np.empty(q.shape[0])
     for n in range(q.shape[0]):
         out[n] = clearance(segments, offsets, r_f, q[n, 0], q[n, 1], q[n, 2])
+    return out
+
+
+@numba.njit(cache=True)
+def box_gaps(segments, offsets, r_f, rho, q):
+    """(N,) lower bound of the exact gap over box n: min over fingers k of (exact gap of
+    finger k at the box centre q[n] (N, 3) − its margin rho[n, k] (N, K)), mm."""
+    out = np.empty(q.shape[0])
+    for n in range(q.shape[0]):
+        c, s = np.cos(q[n, 2]), np.sin(q[n, 2])
+        low = np.inf
+        for k in range(offsets.shape[0]):
+            fx, fy = offsets[k, 0], offsets[k, 1]
+            px, py = q[n, 0] + c * fx - s * fy, q[n, 1] + s * fx + c * fy
+            low = min(low, signed_distance(segments, px, py) - r_f - rho[n, k])
+        out[n] = low
     return out
 
 

@@ -13,6 +13,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from cagepipe.caging.certify import block_table
 from cagepipe.caging.certify.field import DistanceField, box_status
 
 BLOCK = 8  # boxes are stored in blocks of 8 × 8 × 8 (t, i, j)
@@ -27,6 +28,10 @@ class PartitionArrays(NamedTuple):
     offsets : (K, 2) float64 ndarray
         Finger offsets (mm).
     finger_radius_mm : float
+    delta_mm : float
+        Walls are boxes where fingers thinner by δ collide (0: the true fingers).
+    exact : (L,) bool ndarray
+        Levels classified on exact distances (the δ floor), not on the lattice.
     rho : (L, K) float64 ndarray
         Margin ρ_k of finger k over a box of level ℓ (mm).
     cell, dth : (L,) float64 ndarray
@@ -42,9 +47,10 @@ class PartitionArrays(NamedTuple):
     far_reach_mm : float
         R_obj + reach + r_f: beyond it (plus a box) every configuration is free.
     win : (L + 1, 6) int64 ndarray
-        Per level: (i0, blocks along i, j0, blocks along j, blocks along θ, offset in table).
-    table : (T,) int32 ndarray
-        Block number + 1 of every block of every level, 0 when not allocated.
+        Per level: (i0, blocks along i, j0, blocks along j, blocks along θ, first block index).
+    table_keys : (T,) int64 ndarray
+    table_blocks : (T,) int32 ndarray
+        Block number + 1 of every allocated block of every level (`block_table`).
     status, split : (S,) int8 ndarray
         Per stored box: WALL, UNCERTAIN, FREE or -1 (not yet classified); split flag.
     stamp : (S,) int32 ndarray
@@ -56,6 +62,8 @@ class PartitionArrays(NamedTuple):
     field: DistanceField
     offsets: np.ndarray
     finger_radius_mm: float
+    delta_mm: float
+    exact: np.ndarray
     rho: np.ndarray
     cell: np.ndarray
     dth: np.ndarray
@@ -68,7 +76,8 @@ class PartitionArrays(NamedTuple):
     centre_y_mm: float
     far_reach_mm: float
     win: np.ndarray
-    table: np.ndarray
+    table_keys: np.ndarray
+    table_blocks: np.ndarray
     status: np.ndarray
     split: np.ndarray
     stamp: np.ndarray
@@ -86,7 +95,8 @@ def slot(p, lv, t, i, j):
     bi, bj = ii >> 3, jj >> 3
     if bi >= win[lv, 1] or bj >= win[lv, 3]:
         return np.int64(-1)
-    block = p.table[win[lv, 5] + ((t >> 3) * win[lv, 1] + bi) * win[lv, 3] + bj]
+    index = win[lv, 5] + ((t >> 3) * win[lv, 1] + bi) * win[lv, 3] + bj
+    block = block_table.find(p.table_keys, p.table_blocks, index)
     if block == 0:
         return np.int64(-1)
     return (np.int64(block) - 1) * 512 + ((t & 7) * 8 + (ii & 7)) * 8 + (jj & 7)
@@ -101,7 +111,10 @@ def status_of(p, level, t, i, j):
     x = -p.extent_mm + (i + 0.5) * p.cell[level]
     y = -p.extent_mm + (j + 0.5) * p.cell[level]
     th = p.theta0_rad + (t + 0.5) * p.dth[level]
-    st = np.int64(box_status(p.field, p.offsets, p.finger_radius_mm, p.rho[level], x, y, th))
+    st = box_status(
+        p.field, p.offsets, p.finger_radius_mm, p.rho[level], p.delta_mm, p.exact[level], x, y, th
+    )
+    st = np.int64(st)
     if s >= 0:
         p.status[s] = st
     return st

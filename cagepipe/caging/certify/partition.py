@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cagepipe.caging.certify import kernels
+from cagepipe.caging.certify import block_table, kernels
 from cagepipe.caging.certify.answers import UNCERTAIN, WALL, Level
 from cagepipe.caging.certify.field import Geometry, distance_field
 from cagepipe.caging.certify.kernels import BLOCK, PartitionArrays
@@ -21,12 +21,6 @@ from cagepipe.caging.cspace import Grid
 
 EXHAUSTED, REACHED_FAR, CAPPED = 0, 1, 2
 _WINDOW_BOXES = 12_000_000  # boxes of all levels' windows of one certification together
-
-
-def finger_margins(geom: Geometry, level: Level) -> np.ndarray:
-    """(K,) ρ_k over a box of `level` (mm)."""
-    radius = np.hypot(*geom.offsets.T)
-    return level.cell_mm / np.sqrt(2) + 2 * radius * np.sin(level.dtheta_rad / 4)
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,13 +51,18 @@ class Partition:
     R_far to the centroid is allocated; a finer level's block is allocated when a box of the
     coarser level is split into it, up to _WINDOW_BOXES boxes in all."""
 
-    def __init__(self, geom: Geometry, grid: Grid, coarsest: int, finest: int) -> None:
+    def __init__(
+        self, geom: Geometry, grid: Grid, coarsest: int, finest: int, delta_mm: float | None
+    ) -> None:
         # levels 0..finest are tabulated; boxes start at `coarsest`
         self.geom = geom
+        self.delta_mm = 0.0 if delta_mm is None else float(delta_mm)
+        self.exact = np.zeros(finest + 1, dtype=bool)
+        self.exact[finest] = delta_mm is not None  # the δ floor: ρ alone ≤ (c - 1)·δ/2
         self.levels = [Level.of(grid, m) for m in range(finest + 1)]
         self.coarsest = coarsest
         self.finest = finest
-        self.rho = np.array([finger_margins(geom, lv) for lv in self.levels])
+        self.rho = np.array([lv.margins_mm(geom.offsets) for lv in self.levels])
         self.cell = np.array([lv.cell_mm for lv in self.levels])
         self.dth = np.array([lv.dtheta_rad for lv in self.levels])
         self.nth = np.array([lv.ntheta for lv in self.levels], dtype=np.int64)
@@ -83,10 +82,10 @@ class Partition:
             nbt = -(-int(self.nth[m]) // BLOCK)
             self.win[m] = (lo[0] * s, n_blocks[0] * s, lo[1] * s, n_blocks[1] * s, nbt, offset)
             offset += int(nbt * n_blocks[0] * s * n_blocks[1] * s)
-        self.table = np.zeros(offset, dtype=np.int32)  # block number + 1, 0: none
         first = self.win[coarsest]
         n0 = int(first[1] * first[3] * first[4])
-        self.table[first[5] : first[5] + n0] = np.arange(1, n0 + 1, dtype=np.int32)
+        self.table = block_table.empty(max(n0, _WINDOW_BOXES // 512))
+        block_table.insert(*self.table, first[5] + np.arange(n0, dtype=np.int64), 0)
         self.deepest = coarsest
         self.blocks = n0
         self.status = np.full(n0 * 512, -1, dtype=np.int8)
@@ -96,9 +95,10 @@ class Partition:
         self.visit = np.zeros(n0 * 512, dtype=np.int32)  # the kept search's rows (sweep.Sweep)
         self.found: dict = {}  # box → configuration found in it by the exact escape search
         self.blocked_mm: float | None = None  # see Certificate.blocked_clearance_mm
+        self.marginal_gap_mm: float | None = None  # see Certificate.marginal_gap_mm
 
     def _table_index(self, boxes: np.ndarray) -> np.ndarray:
-        """Index into `table` of the blocks of boxes (level, t, i, j) (-1 off the levels)."""
+        """Block index (`block_table`) of boxes (level, t, i, j) (-1 off the levels)."""
         w = self.win[boxes[:, 0]]
         bi = (boxes[:, 2] - w[:, 0]) >> 3
         bj = (boxes[:, 3] - w[:, 2]) >> 3
@@ -111,12 +111,12 @@ class Partition:
         """Allocate the blocks of boxes (level, t, i, j), within the budget."""
         index = self._table_index(boxes)
         index = np.unique(index[index >= 0])
-        index = index[self.table[index] == 0]
+        index = index[block_table.absent(*self.table, index)]
         room = _WINDOW_BOXES // 512 - self.blocks
         index = index[: max(room, 0)]
         if not len(index):
             return
-        self.table[index] = np.arange(self.blocks + 1, self.blocks + len(index) + 1, dtype=np.int32)
+        block_table.insert(*self.table, index, self.blocks)
         self.blocks += len(index)
         offsets = self.win[self.coarsest : self.finest + 1, 5]  # where each level's blocks start
         level = self.coarsest + int(np.searchsorted(offsets, index[-1], "right")) - 1
@@ -178,17 +178,18 @@ class Partition:
     def classified(self) -> tuple[np.ndarray, np.ndarray]:
         """Every box classified so far: (N, 4) (level, t, i, j) and (N,) status."""
         rows = []
+        index, number = block_table.allocated(*self.table)
         for m in range(self.coarsest, self.finest + 1):
             w = self.win[m]
-            part = self.table[w[5] : w[5] + w[1] * w[3] * w[4]]
-            (flat,) = np.nonzero(part > 0)
+            lo, hi = np.searchsorted(index, [w[5], w[5] + w[1] * w[3] * w[4]])
+            flat, part = index[lo:hi] - w[5], number[lo:hi]
             bt, rest = np.divmod(flat, w[1] * w[3])
             bi, bj = np.divmod(rest, w[3])
             u = np.arange(512)
             t = (bt[:, None] * 8 + u // 64).ravel()
             i = (w[0] + bi[:, None] * 8 + (u // 8) % 8).ravel()
             j = (w[2] + bj[:, None] * 8 + u % 8).ravel()
-            slot = ((part[flat].astype(np.int64) - 1)[:, None] * 512 + u).ravel()
+            slot = ((part.astype(np.int64) - 1)[:, None] * 512 + u).ravel()
             keep = self.status[slot] >= 0
             rows.append(np.column_stack([np.full(keep.sum(), m), t[keep], i[keep], j[keep],
                                          self.status[slot[keep]]]))  # fmt: skip
@@ -202,6 +203,8 @@ class Partition:
             self.field,
             g.offsets,
             g.finger_radius_mm,
+            self.delta_mm,
+            self.exact,
             self.rho,
             self.cell,
             self.dth,
@@ -214,7 +217,7 @@ class Partition:
             float(g.centre[1]),
             self.far_reach,
             self.win,
-            self.table,
+            *self.table,
             self.status,
             self.split,
             self.stamp,

@@ -30,6 +30,8 @@ from cagepipe.caging.certify.answers import (
     CAGE,
     ESCAPE,
     FREE,
+    MARGINAL,
+    MARGINAL_FACTOR,
     UNCERTAIN,
     UNDECIDED,
     Certificate,
@@ -38,7 +40,7 @@ from cagepipe.caging.certify.answers import (
     Region,
 )
 from cagepipe.caging.certify.exact_escape import exact_escape
-from cagepipe.caging.certify.field import geometry
+from cagepipe.caging.certify.field import box_gaps, geometry
 from cagepipe.caging.certify.partition import CAPPED, EXHAUSTED, REACHED_FAR, Partition, Search
 from cagepipe.caging.certify.sweep import Sweep
 from cagepipe.caging.cspace import Grid
@@ -92,12 +94,15 @@ def certify(
             f"configuration {q.tolist()} collides with the polygon (clearance {gap:.4f} mm); "
             f"only a collision-free configuration can be certified"
         )
-    levels = refinement.levels(grid)
-    part = Partition(geom, grid, levels[0], levels[-1])
+    levels = refinement.levels(grid, geom.offsets)
+    part = Partition(geom, grid, levels[0], levels[-1], refinement.delta_mm)
     proof, region, escape = _decide(part, q, refinement)
     elapsed = (time.perf_counter() - t0) * 1e3
     blocked = part.blocked_mm if proof == UNDECIDED else None
-    return Certificate(proof, part.resolution, region, escape, elapsed, blocked)
+    gap = part.marginal_gap_mm if proof == MARGINAL else None
+    return Certificate(
+        proof, part.resolution, region, escape, elapsed, blocked, refinement.delta_mm, gap
+    )
 
 
 def _decide(part: Partition, q: np.ndarray, refinement: Refinement):
@@ -135,11 +140,11 @@ def _fresh_round(part: Partition, q: np.ndarray, refinement: Refinement) -> tupl
     if escape is not None:
         return ESCAPE, None, escape
     if part.mark(leak, reach=refinement.leak_reach) == 0:
-        if coarse:  # the window budget is spent: the last chance is an exact path
-            escape = exact_escape(part, q, walls, attempts=refinement.escape_chains, cap=cap)
-            if escape is not None:
-                return ESCAPE, None, escape
-        return UNDECIDED, None, None
+        if not coarse:
+            return _at_floor(part, leak)
+        # the window budget is spent: the last chance is an exact path
+        escape = exact_escape(part, q, walls, attempts=refinement.escape_chains, cap=cap)
+        return (UNDECIDED, None, None) if escape is None else (ESCAPE, None, escape)
     return None
 
 
@@ -165,7 +170,7 @@ def _kept_round(
             # are put back once it is exhausted: then every way out crosses boxes left out)
             escape = exact_escape(part, q, walls, attempts=refinement.escape_chains, cap=cap,
                                    current=True, sweep=sweep, blocked=not leaks)  # fmt: skip
-            return (UNDECIDED, None, None) if escape is None else (ESCAPE, None, escape)
+            return _at_floor(part, leak) if escape is None else (ESCAPE, None, escape)
         if not leaks:
             escape = exact_escape(part, q, walls, attempts=1, cap=cap, current=True)
             if escape is not None:
@@ -185,6 +190,24 @@ def _kept_round(
         return (UNDECIDED, None, None) if escape is None else (ESCAPE, None, escape)
     sweep.refresh()
     return None
+
+
+def _at_floor(part: Partition, leak: np.ndarray) -> tuple:
+    """The answer for a leak (N, 5 boxes from q's to a far one) through floor boxes only with
+    no exact escape: UNDECIDED without δ; with δ, MARGINAL with the lower bound of the true
+    fingers' gap over its boxes in `part.marginal_gap_mm` (`answers.MARGINAL_FACTOR`)."""
+    if part.delta_mm == 0:
+        return UNDECIDED, None, None
+    g = part.geom
+    lo, hi = part.extents(leak)
+    gaps = box_gaps(
+        g.segments, g.offsets, g.finger_radius_mm, part.rho[leak[:, 0]], 0.5 * (lo + hi)
+    )
+    gap = float(gaps.min())
+    if not gap > -MARGINAL_FACTOR * part.delta_mm:
+        raise AssertionError(f"a floor leak's gap bound {gap} mm is below -c·δ")
+    part.marginal_gap_mm = gap
+    return MARGINAL, None, None
 
 
 def _polish(part: Partition, q: np.ndarray, walls: Search, refinement: Refinement) -> Region:
