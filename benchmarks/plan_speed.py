@@ -7,7 +7,8 @@ built once, before the timed plans, and reported separately; the numba kernels a
 compiled by an untimed first plan. Prints median, p90 and max of the
 whole plan and of each phase (wall time), and of the plan's CPU time (what the wall time is on
 an idle core; the machine is shared), for all plans and for the plans that reach the squeeze.
-Plans are certified (`caging.certify`, default `Refinement()`) with the squeeze followed on the
+Plans are certified (`caging.certify`, default `Refinement()`, or to a tolerance with
+`--delta-mm MM`: cage / escape / marginal) with the squeeze followed on the
 fine maps unless `--coarse-squeeze` (squeeze on the coarse maps) or `--no-certify` (the
 coarse certified check, no certification). `--recordings` adds the perceived polygons of the
 committed recordings.
@@ -18,7 +19,7 @@ proof, margins, squeeze outcome and grasp width, every candidate's proof) as JSO
 a speed-up that must not change any decision) and exits 1 naming every plan that differs.
 
     .venv/bin/python benchmarks/plan_speed.py [--shapes-per-group 10] [--recordings]
-        [--coarse-squeeze | --no-certify] [--save FILE | --compare FILE]
+        [--coarse-squeeze | --no-certify] [--delta-mm MM] [--save FILE | --compare FILE]
 """
 
 from __future__ import annotations
@@ -96,8 +97,9 @@ def main() -> None:
     parser.add_argument("--recordings", action="store_true")
     parser.add_argument("--save", type=Path)
     parser.add_argument("--compare", type=Path)
+    parser.add_argument("--delta-mm", type=float, default=None)
     args = parser.parse_args()
-    certify = None if args.no_certify else Refinement()
+    certify = None if args.no_certify else Refinement(delta_mm=args.delta_mm)
     os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core
 
     grid, hand = Grid(), Hand()

@@ -16,6 +16,8 @@ from cagepipe.caging.certify import (
     CAGE,
     ESCAPE,
     FREE,
+    MARGINAL,
+    MARGINAL_FACTOR,
     WALL,
     CertifyError,
     Refinement,
@@ -23,6 +25,7 @@ from cagepipe.caging.certify import (
     certify,
     margins,
 )
+from cagepipe.caging.certify.answers import Level
 from cagepipe.caging.cspace import Grid
 from cagepipe.geometry.formation import rectangle
 from cagepipe.geometry.polygon import Polygon
@@ -176,6 +179,7 @@ def test_colliding_start_configuration_is_refused():
         ("max_boxes", 10, "max_boxes must be >= 1000"),
         ("max_rounds", 0, "max_rounds must be an integer >= 1"),
         ("escape_chains", 0, "escape_chains must be an integer >= 1"),
+        ("delta_mm", 0.0, "delta_mm must be >= 0.01 mm"),
     ],
 )
 def test_bad_refinement_is_refused_with_the_range(field, value, match):
@@ -184,7 +188,8 @@ def test_bad_refinement_is_refused_with_the_range(field, value, match):
 
 
 def test_refinement_levels_stop_at_the_floor():
-    levels = Refinement(floor_cell_mm=0.3, floor_dtheta_deg=0.1).levels(Grid())
+    offsets = rectangle(60.0, H, R_F).offsets_mm
+    levels = Refinement(floor_cell_mm=0.3, floor_dtheta_deg=0.1).levels(Grid(), offsets)
     assert levels == [0, 1, 2]  # 1.33 / 2² = 0.33 mm >= 0.3 mm, / 2³ would be below
 
 
@@ -201,3 +206,69 @@ def test_cli_cage_certify_adds_the_proof(tmp_path):
     assert verdict["proof"] == CAGE
     assert verdict["certified_region_volume_mm2_rad"] > 0
     assert verdict["certified_resolution_mm"] <= Grid().cell_mm
+
+
+DELTA = 0.5  # a coarse tolerance keeps the δ tests' floors (and their run time) small
+
+
+def side_gap_width(radius_mm: float, gap_mm: float) -> float:
+    """Width w at which the disk passes between the two fingers along x with `gap_mm` a side
+    (negative: the true fingers overlap it by that much at the narrowest)."""
+    return 2 * (radius_mm + R_F + gap_mm)
+
+
+def test_delta_floor_is_the_first_level_with_margins_below_half_delta():
+    offsets = rectangle(66.0, H, R_F).offsets_mm
+    for delta in (0.05, DELTA):
+        levels = Refinement(delta_mm=delta).levels(Grid(), offsets)
+        floor = Level.of(Grid(), levels[-1]).margins_mm(offsets).max()
+        above = Level.of(Grid(), levels[-1] - 1).margins_mm(offsets).max()
+        assert floor <= (MARGINAL_FACTOR - 1) * delta / 2 < above
+
+
+@pytest.mark.parametrize("delta", [0.05, DELTA])
+def test_delta_cage_of_the_disk_window_holds_with_fingers_thinner_by_delta(delta):
+    width = inside_window(30.0)
+    cert = certify(disk(30.0), rectangle(width, H, R_F), np.zeros(3),
+                   refinement=Refinement(delta_mm=delta))  # fmt: skip
+    assert cert.proof == CAGE
+    assert cert.to_json()["certify_delta_mm"] == delta
+    thinner = rectangle(width, H, R_F - delta)
+    assert certify(disk(30.0), thinner, np.zeros(3)).proof == CAGE
+    q, _ = best_configuration(cert.region)
+    search = find_escape(disk(30.0), thinner, tuple(q), budget_s=2.0)
+    assert search.valid_start and not search.escaped
+
+
+@pytest.mark.parametrize("gap", [DELTA / 4, DELTA, 2.0])
+def test_delta_passages_of_half_delta_two_delta_and_wide_are_exact_escapes(gap):
+    # passages δ/2, 2δ and 4 mm wide (gap a side: a quarter of that)... here `gap` a side
+    formation = rectangle(side_gap_width(30.0, gap), H, R_F)
+    cert = certify(disk(30.0), formation, np.zeros(3), refinement=Refinement(delta_mm=DELTA))
+    assert cert.proof == ESCAPE
+    assert 0 < cert.escape.narrowest_gap_mm <= gap + 0.02  # the 96-gon's apothem is 16 µm in
+    path = cert.escape.configurations
+    samples = polyline_samples(path, formation.reach_mm, step_mm=cert.escape.narrowest_gap_mm)
+    assert collision_free(disk(30.0), formation, samples).all()
+    assert np.hypot(*path[-1, :2]) > 30.0 + formation.reach_mm + R_F
+
+
+@pytest.mark.parametrize("overlap", [DELTA / 4, DELTA])
+def test_delta_passage_closed_by_an_overlap_below_two_delta_is_marginal(overlap):
+    # fingers thinner by δ pass (overlap δ/4) or just touch (overlap δ): no robust cage, and
+    # no exact escape for the true fingers: an escape proven for fingers thinner by < 2δ
+    formation = rectangle(side_gap_width(30.0, -overlap), H, R_F)
+    cert = certify(disk(30.0), formation, np.zeros(3), refinement=Refinement(delta_mm=DELTA))
+    assert cert.proof == MARGINAL
+    assert -MARGINAL_FACTOR * DELTA < cert.marginal_gap_mm <= -overlap + 0.02
+    assert cert.to_json()["marginal_gap_mm"] == cert.marginal_gap_mm
+    thinner = rectangle(side_gap_width(30.0, -overlap), H, R_F + cert.marginal_gap_mm)
+    assert certify(disk(30.0), thinner, np.zeros(3)).proof == ESCAPE
+
+
+def test_delta_passage_closed_by_an_overlap_above_two_delta_is_a_cage():
+    formation = rectangle(side_gap_width(30.0, -2.5 * DELTA), H, R_F)
+    cert = certify(disk(30.0), formation, np.zeros(3), refinement=Refinement(delta_mm=DELTA))
+    assert cert.proof == CAGE
+    thinner = rectangle(side_gap_width(30.0, -2.5 * DELTA), H, R_F - DELTA)
+    assert certify(disk(30.0), thinner, np.zeros(3)).proof == CAGE

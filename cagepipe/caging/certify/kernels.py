@@ -34,6 +34,9 @@ class PartitionArrays(NamedTuple):
         Levels classified on exact distances (the δ floor), not on the lattice.
     rho : (L, K) float64 ndarray
         Margin ρ_k of finger k over a box of level ℓ (mm).
+    uncertain_cost : (L,) float64 ndarray
+        What an uncertain box of level ℓ adds to a weighted search's cost (far above any
+        distance, so that paths through fewer or finer uncertain boxes come first).
     cell, dth : (L,) float64 ndarray
         Box side c_ℓ (mm) and θ box Δθ_ℓ (rad) of level ℓ.
     nth : (L,) int64 ndarray
@@ -65,6 +68,7 @@ class PartitionArrays(NamedTuple):
     delta_mm: float
     exact: np.ndarray
     rho: np.ndarray
+    uncertain_cost: np.ndarray
     cell: np.ndarray
     dth: np.ndarray
     nth: np.ndarray
@@ -194,7 +198,7 @@ def search(p, seeds, connect26, cap, mark, weighted):
             stamp[s] = mark
         rows.append((lv, t, i, j, st))
         parent.append(np.int64(-1))
-        cost.append(1e4 if (weighted and st == 1) else 0.0)
+        cost.append(p.uncertain_cost[lv] if (weighted and st == 1) else 0.0)
         x = -p.extent_mm + (i + 0.5) * cell[lv] - p.centre_x_mm
         y = -p.extent_mm + (j + 0.5) * cell[lv] - p.centre_y_mm
         heapq.heappush(heap, (cost[-1] - np.hypot(x, y), np.int64(len(rows) - 1)))
@@ -241,7 +245,8 @@ def search(p, seeds, connect26, cap, mark, weighted):
                             stamp[s] = mark
                         rows.append((lb, tb, ib, jb, st))
                         parent.append(np.int64(idx))
-                        cost.append(cost[idx] + (1e4 if (weighted and st == 1) else 0.0))
+                        step = p.uncertain_cost[lb] if (weighted and st == 1) else 0.0
+                        cost.append(cost[idx] + step)
                         x = -p.extent_mm + (ib + 0.5) * cell[lb] - p.centre_x_mm
                         y = -p.extent_mm + (jb + 0.5) * cell[lb] - p.centre_y_mm
                         heapq.heappush(heap, (cost[-1] - np.hypot(x, y), np.int64(len(rows) - 1)))

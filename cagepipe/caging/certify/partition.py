@@ -59,6 +59,10 @@ class Partition:
         self.delta_mm = 0.0 if delta_mm is None else float(delta_mm)
         self.exact = np.zeros(finest + 1, dtype=bool)
         self.exact[finest] = delta_mm is not None  # the δ floor: ρ alone ≤ (c - 1)·δ/2
+        # with δ, a finer uncertain box costs less (a quarter a level): a leak once split is
+        # searched again first, down to the floor (any floor leak decides), not the next one
+        depth = np.arange(finest + 1) - coarsest
+        self.uncertain_cost = np.full(finest + 1, 1e4) if delta_mm is None else 1e8 / 4.0**depth
         self.levels = [Level.of(grid, m) for m in range(finest + 1)]
         self.coarsest = coarsest
         self.finest = finest
@@ -206,6 +210,7 @@ class Partition:
             self.delta_mm,
             self.exact,
             self.rho,
+            self.uncertain_cost,
             self.cell,
             self.dth,
             self.nth,

@@ -139,6 +139,8 @@ def _fresh_round(part: Partition, q: np.ndarray, refinement: Refinement) -> tupl
     escape = exact_escape(part, q, walls, attempts=attempts, cap=cap, current=True)
     if escape is not None:
         return ESCAPE, None, escape
+    if coarse and _thin_escape(part, leak):
+        return MARGINAL, None, None
     if part.mark(leak, reach=refinement.leak_reach) == 0:
         if not coarse:
             return _at_floor(part, leak)
@@ -171,10 +173,12 @@ def _kept_round(
             escape = exact_escape(part, q, walls, attempts=refinement.escape_chains, cap=cap,
                                    current=True, sweep=sweep, blocked=not leaks)  # fmt: skip
             return _at_floor(part, leak) if escape is None else (ESCAPE, None, escape)
-        if not leaks:
+        if not leaks or _thin_escape(part, leak):
             escape = exact_escape(part, q, walls, attempts=1, cap=cap, current=True)
             if escape is not None:
                 return ESCAPE, None, escape
+            if _thin_escape(part, leak):
+                return MARGINAL, None, None
         leaks.append(leak)
         if len(leaks) < most:  # the way out: the uncertain boxes around its last box
             sweep.cut(part.around(splittable[-1:], reach=refinement.leak_reach))
@@ -193,21 +197,29 @@ def _kept_round(
 
 
 def _at_floor(part: Partition, leak: np.ndarray) -> tuple:
-    """The answer for a leak (N, 5 boxes from q's to a far one) through floor boxes only with
-    no exact escape: UNDECIDED without δ; with δ, MARGINAL with the lower bound of the true
-    fingers' gap over its boxes in `part.marginal_gap_mm` (`answers.MARGINAL_FACTOR`)."""
+    """The answer for a leak (N, 5: boxes from q's to a far one) through floor boxes only
+    with no exact escape: UNDECIDED without δ; with δ, MARGINAL (`answers.MARGINAL_FACTOR`:
+    its gap bound is above -c·δ)."""
     if part.delta_mm == 0:
         return UNDECIDED, None, None
+    if not _thin_escape(part, leak):
+        raise AssertionError(f"a floor leak's gap bound {part.marginal_gap_mm} mm is ≤ -c·δ")
+    return MARGINAL, None, None
+
+
+def _thin_escape(part: Partition, leak: np.ndarray) -> bool:
+    """With δ: whether the leak (N, 5) is an escape for fingers thinner by at most c·δ. Its
+    boxes hold a path from q to a far box; the true fingers' gap anywhere in box n is at
+    least min_k (gap of finger k at its centre − ρ_k), so the least of these over the boxes
+    (kept in `part.marginal_gap_mm`, mm) bounds the overlap along that path."""
+    if part.delta_mm == 0:
+        return False
     g = part.geom
     lo, hi = part.extents(leak)
-    gaps = box_gaps(
-        g.segments, g.offsets, g.finger_radius_mm, part.rho[leak[:, 0]], 0.5 * (lo + hi)
-    )
-    gap = float(gaps.min())
-    if not gap > -MARGINAL_FACTOR * part.delta_mm:
-        raise AssertionError(f"a floor leak's gap bound {gap} mm is below -c·δ")
+    rho = part.rho[leak[:, 0]]
+    gap = float(box_gaps(g.segments, g.offsets, g.finger_radius_mm, rho, 0.5 * (lo + hi)).min())
     part.marginal_gap_mm = gap
-    return MARGINAL, None, None
+    return gap > -MARGINAL_FACTOR * part.delta_mm
 
 
 def _polish(part: Partition, q: np.ndarray, walls: Search, refinement: Refinement) -> Region:

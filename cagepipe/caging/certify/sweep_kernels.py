@@ -24,7 +24,7 @@ class KeptSearch(NamedTuple):
     parent : (N,) int64 ndarray
         The row a box was reached from, -1 for a seed.
     cost : (N,) float64 ndarray
-        1e4 per uncertain box on the way from the seed.
+        `uncertain_cost` of each uncertain box on the way from the seed.
     alive, waiting : (N,) bool ndarray
         Row kept; row met a box cut out for the round (expanded again when it is put back).
     heap_key : (H,) float64 ndarray
@@ -105,7 +105,8 @@ def sweep(p, k, seeds, cap):
         if st < 1:
             continue
         rows[n, 0], rows[n, 1], rows[n, 2], rows[n, 3], rows[n, 4] = lv, t, i, j, st
-        parent[n], cost[n], alive[n], waiting[n] = -1, 1e4 if st == 1 else 0.0, True, False
+        parent[n], alive[n], waiting[n] = -1, True, False
+        cost[n] = p.uncertain_cost[lv] if st == 1 else 0.0
         if sl >= 0:
             visit[sl] = n + 1
         x = -p.extent_mm + (i + 0.5) * p.cell[lv] - p.centre_x_mm
@@ -145,7 +146,7 @@ def sweep(p, k, seeds, cap):
                 visit[sl] = n + 1
             rows[n, 0], rows[n, 1], rows[n, 2], rows[n, 3], rows[n, 4] = lb, tb, ib, jb, st
             parent[n], alive[n], waiting[n] = idx, True, False
-            cost[n] = cost[idx] + (1e4 if st == 1 else 0.0)
+            cost[n] = cost[idx] + (p.uncertain_cost[lb] if st == 1 else 0.0)
             x = -p.extent_mm + (ib + 0.5) * p.cell[lb] - p.centre_x_mm
             y = -p.extent_mm + (jb + 0.5) * p.cell[lb] - p.centre_y_mm
             hn = heap_push(heap_key, heap_row, hn, cost[n] - np.hypot(x, y), np.int64(n))
