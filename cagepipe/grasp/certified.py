@@ -20,6 +20,8 @@ import numpy as np
 from cagepipe.caging.certify import (
     CAGE,
     ESCAPE,
+    MARGINAL,
+    MARGINAL_FACTOR,
     UNDECIDED,
     Certificate,
     Margins,
@@ -165,6 +167,11 @@ def rejection(maps: HandMaps, candidates: list[Candidate]) -> str:
                 f"{width} escapes (narrowest gap {e.narrowest_gap_mm:.3f} mm at x = {x:.2f}, "
                 f"y = {y:.2f} mm, θ = {np.degrees(th):.1f}°)"
             )
+        elif cert.proof == MARGINAL:
+            parts.append(
+                f"{width} marginal: an escape for fingers thinner by "
+                f"{-cert.marginal_gap_mm:.4f} mm (≤ {MARGINAL_FACTOR:g}·δ, δ = {cert.delta_mm} mm)"
+            )
         elif cert.proof == UNDECIDED:
             level = cert.level
             text = (
@@ -199,8 +206,9 @@ def plan_fields(candidates: list[Candidate] | None, chosen: Candidate | None) ->
         out["margin_rotation_deg"] = chosen.margins.rotation_deg
     elif candidates:
         escapes = [c for c in candidates if c.certificate.proof == ESCAPE]
-        cert = (escapes or candidates)[0].certificate
-        out["proof"] = ESCAPE if escapes else UNDECIDED
+        marginal = [c for c in candidates if c.certificate.proof == MARGINAL]
+        cert = (escapes or marginal or candidates)[0].certificate
+        out["proof"] = ESCAPE if escapes else MARGINAL if marginal else UNDECIDED
     else:
         return out
     out["certified_resolution_mm"] = cert.level.cell_mm

@@ -143,8 +143,8 @@ properties:
   proof:
     description: >
       certified answer for the pre-grasp (cage) or, for a rejected plan, the strongest one
-      found over the candidates (escape, undecided); null when the plan was not certified
-    enum: [cage, escape, undecided, null]
+      found over the candidates (escape, marginal, undecided); null when not certified
+    enum: [cage, escape, marginal, undecided, null]
   margin_translation_mm:
     description: >
       object translation the certified pre-grasp tolerates before a finger may touch the

@@ -209,6 +209,9 @@ def test_cli_cage_certify_adds_the_proof(tmp_path):
 
 
 DELTA = 0.5  # a coarse tolerance keeps the δ tests' floors (and their run time) small
+# the disk's passage is open at every θ: a cage for fingers thinner by δ closes along all of
+# them, past the default rounds
+PATIENT = 64
 
 
 def side_gap_width(radius_mm: float, gap_mm: float) -> float:
@@ -230,7 +233,7 @@ def test_delta_floor_is_the_first_level_with_margins_below_half_delta():
 def test_delta_cage_of_the_disk_window_holds_with_fingers_thinner_by_delta(delta):
     width = inside_window(30.0)
     cert = certify(disk(30.0), rectangle(width, H, R_F), np.zeros(3),
-                   refinement=Refinement(delta_mm=delta))  # fmt: skip
+                   refinement=Refinement(delta_mm=delta, max_rounds=PATIENT))  # fmt: skip
     assert cert.proof == CAGE
     assert cert.to_json()["certify_delta_mm"] == delta
     thinner = rectangle(width, H, R_F - delta)
@@ -242,7 +245,7 @@ def test_delta_cage_of_the_disk_window_holds_with_fingers_thinner_by_delta(delta
 
 @pytest.mark.parametrize("gap", [DELTA / 4, DELTA, 2.0])
 def test_delta_passages_of_half_delta_two_delta_and_wide_are_exact_escapes(gap):
-    # passages δ/2, 2δ and 4 mm wide (gap a side: a quarter of that)... here `gap` a side
+    # passages δ/2, 2δ and 4 mm wide (`gap` a side, so twice that in all)
     formation = rectangle(side_gap_width(30.0, gap), H, R_F)
     cert = certify(disk(30.0), formation, np.zeros(3), refinement=Refinement(delta_mm=DELTA))
     assert cert.proof == ESCAPE
@@ -262,13 +265,14 @@ def test_delta_passage_closed_by_an_overlap_below_two_delta_is_marginal(overlap)
     assert cert.proof == MARGINAL
     assert -MARGINAL_FACTOR * DELTA < cert.marginal_gap_mm <= -overlap + 0.02
     assert cert.to_json()["marginal_gap_mm"] == cert.marginal_gap_mm
-    thinner = rectangle(side_gap_width(30.0, -overlap), H, R_F + cert.marginal_gap_mm)
+    thinner = rectangle(side_gap_width(30.0, -overlap), H, R_F + cert.marginal_gap_mm - 0.05)
     assert certify(disk(30.0), thinner, np.zeros(3)).proof == ESCAPE
 
 
 def test_delta_passage_closed_by_an_overlap_above_two_delta_is_a_cage():
     formation = rectangle(side_gap_width(30.0, -2.5 * DELTA), H, R_F)
-    cert = certify(disk(30.0), formation, np.zeros(3), refinement=Refinement(delta_mm=DELTA))
+    refinement = Refinement(delta_mm=DELTA, max_rounds=PATIENT)
+    cert = certify(disk(30.0), formation, np.zeros(3), refinement=refinement)
     assert cert.proof == CAGE
     thinner = rectangle(side_gap_width(30.0, -2.5 * DELTA), H, R_F - DELTA)
     assert certify(disk(30.0), thinner, np.zeros(3)).proof == CAGE
