@@ -21,8 +21,15 @@ A box whose centre is farther than R_far = R_obj + reach + r_f + c_ℓ from the 
 centroid is *far*: every configuration in it, and on the ray outwards from it, is free, so
 reaching a far box means reaching infinity.
 
-Modules, one concept each: `answers` (proofs, schedule, certificate), `field` (the distance
-lattice, exact workspace gaps), `kernels` and `sweep_kernels` (numba, over one structured
+With a tolerance δ (`Refinement.delta_mm`) walls are boxes where fingers thinner by δ collide,
+so a proven cage holds for them; the floor follows from δ, and a leak through floor boxes with
+no exact escape is MARGINAL: an escape proven for fingers thinner by less than
+`MARGINAL_FACTOR`·δ. Nothing is left undecided by the grids (the box budgets and the rounds
+may still stop a search: UNDECIDED).
+
+Modules, one concept each: `answers` (proofs, schedule, certificate), `options` (config
+section ``certify``), `field` (the distance lattice, exact workspace gaps), `block_table`
+(where a block of boxes is stored), `kernels` and `sweep_kernels` (numba, over one structured
 argument each), `partition` (levels and box statuses), `sweep` (the search kept from round
 to round), `exact_escape` (exact paths through a chain of boxes), `rounds` (`certify`) and
 `certified_margins`.
