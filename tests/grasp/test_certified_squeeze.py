@@ -83,7 +83,8 @@ def test_hand_inside_a_bottle_slips_out_through_the_neck_once_narrower_than_it()
 def test_cage_closed_by_an_overlap_finer_than_the_floor_boxes_is_unproven(floor_mm):
     maps, k, _, region = hand_in_the_bottle()
     coarse = Refinement(floor_cell_mm=floor_mm, floor_dtheta_deg=2.0)
-    assert coarse.levels(maps.grid) == [0]  # boxes of 1.33 mm, margins ρ > c/√2 = 0.94 mm
+    offsets = maps.formation(k).offsets_mm
+    assert coarse.levels(maps.grid, offsets) == [0]  # boxes of 1.33 mm, margins ρ > c/√2 = 0.94 mm
     sq = certified_squeeze(maps, k, region, refinement=coarse)
     assert sq.outcome == UNPROVEN
     # at the last width before the break the neck overlaps the hand by 0.5 mm a side, less
