@@ -86,6 +86,8 @@ plan:
   min_success: 0.9
   chance_samples: 32
   chance_confirm: 96
+certify:
+  delta_mm: 0.05
 capture:
   recordings_dir: recordings
   extra_dir: null
