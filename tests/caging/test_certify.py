@@ -25,7 +25,7 @@ from cagepipe.caging.certify import (
     certify,
     margins,
 )
-from cagepipe.caging.certify.answers import Level
+from cagepipe.caging.certify.levels import Level
 from cagepipe.caging.cspace import Grid
 from cagepipe.geometry.formation import rectangle
 from cagepipe.geometry.polygon import Polygon

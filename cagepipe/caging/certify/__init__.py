@@ -38,20 +38,17 @@ to round), `exact_escape` (exact paths through a chain of boxes), `rounds` (`cer
 from cagepipe.caging.certify.answers import (
     CAGE,
     ESCAPE,
-    FREE,
     MARGINAL,
     MARGINAL_FACTOR,
-    UNCERTAIN,
     UNDECIDED,
-    WALL,
     Certificate,
     CertifyError,
-    Level,
     Refinement,
     Region,
 )
 from cagepipe.caging.certify.certified_margins import Margins, best_configuration, margins
 from cagepipe.caging.certify.field import free_in_box, workspace_gap_mm
+from cagepipe.caging.certify.levels import FREE, UNCERTAIN, WALL, Level
 from cagepipe.caging.certify.rounds import certify, certify_verdict
 
 __all__ = [

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cagepipe.caging.certify.answers import FREE
+from cagepipe.caging.certify.levels import FREE
 from cagepipe.caging.certify.partition import EXHAUSTED, REACHED_FAR, Partition, Search
 from cagepipe.caging.certify.sweep import Sweep
 from cagepipe.caging.escape import EscapePath, exact_chain

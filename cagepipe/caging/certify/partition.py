@@ -14,9 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from cagepipe.caging.certify import block_table, kernels
-from cagepipe.caging.certify.answers import UNCERTAIN, WALL, Level
 from cagepipe.caging.certify.field import Geometry, distance_field
 from cagepipe.caging.certify.kernels import BLOCK, PartitionArrays
+from cagepipe.caging.certify.levels import UNCERTAIN, WALL, Level
 from cagepipe.caging.cspace import Grid
 
 EXHAUSTED, REACHED_FAR, CAPPED = 0, 1, 2

@@ -29,10 +29,8 @@ import numpy as np
 from cagepipe.caging.certify.answers import (
     CAGE,
     ESCAPE,
-    FREE,
     MARGINAL,
     MARGINAL_FACTOR,
-    UNCERTAIN,
     UNDECIDED,
     Certificate,
     CertifyError,
@@ -41,6 +39,7 @@ from cagepipe.caging.certify.answers import (
 )
 from cagepipe.caging.certify.exact_escape import exact_escape
 from cagepipe.caging.certify.field import box_gaps, geometry
+from cagepipe.caging.certify.levels import FREE, UNCERTAIN
 from cagepipe.caging.certify.partition import CAPPED, EXHAUSTED, REACHED_FAR, Partition, Search
 from cagepipe.caging.certify.sweep import Sweep
 from cagepipe.caging.cspace import Grid
