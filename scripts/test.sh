@@ -7,4 +7,4 @@ export PATH="$PWD/.venv/bin:$PATH"
 ruff check .
 ruff format --check .
 snakemake --lint --cores 1
-exec python -m pytest "$@"
+exec python -m pytest -n "${PYTEST_WORKERS:-2}" --dist loadfile "$@"

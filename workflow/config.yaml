@@ -87,7 +87,7 @@ plan:
   chance_samples: 32
   chance_confirm: 96
 certify:
-  delta_mm: 0.05
+  delta_mm: null  # no tolerance; 0.05 (mm) makes plans δ-robust, at minutes on some captures
 capture:
   recordings_dir: recordings
   extra_dir: null
@@ -96,6 +96,7 @@ capture:
   simplify_tolerance_mm: 1.5
   max_diameter_mm: 100.0
   plate_z_mm: 0.0
+  refine_outline: false
 robustness:
   demo_objects: [box, octagon, triangle, concave_l, concave_u]
   random_per_group: 2

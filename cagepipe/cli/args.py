@@ -109,7 +109,8 @@ def add_certify_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         metavar="MM",
         help="certification tolerance δ: cages hold with fingers thinner by δ, what is neither "
-        "a cage nor an exact escape is marginal (default: config certify.delta_mm, 0.05)",
+        "a cage nor an exact escape is marginal, e.g. 0.05 (default: config certify.delta_mm; "
+        "none: no tolerance)",
     )
 
 

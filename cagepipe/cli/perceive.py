@@ -35,7 +35,7 @@ def run_perceive(args: argparse.Namespace) -> int:
         simplify_tolerance_mm=args.simplify_tolerance,
         max_diameter_mm=args.max_diameter,
         plate_z_mm=args.plate_z,
-        refine_outline=False if args.no_refine else None,
+        refine_outline=True if args.refine else None,
     )
     result = perceive(capture, options=options)
     if args.rerun:
@@ -113,9 +113,9 @@ def _add_perceive(sub: argparse._SubParsersAction) -> None:
         help=f"plate height in the arm base frame (default {d.plate_z_mm:g})",
     )
     p.add_argument(
-        "--no-refine",
+        "--refine",
         action="store_true",
-        help="keep the fused top view's outline (no model-based refinement)",
+        help="refine the outline with the SR4000's forward model (config capture.refine_outline)",
     )
     p.add_argument("--rerun", default=None, metavar="R.rrd", help="write a Rerun log here")
     p.set_defaults(handler=run_perceive)

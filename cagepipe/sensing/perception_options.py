@@ -45,7 +45,9 @@ class PerceptionOptions:
         `plate_z_mm` (removes the absolute range error); False keeps the cloud as measured.
     refine_outline : bool
         Refine the fused top view's outline with the sensor's forward model (`outline_fit`);
-        False keeps the top view's outline (named "fallback" in the polygon's quality).
+        False (the default, while the refined outlines move plans of the committed recordings
+        and cost 1.5-3 s a capture) keeps the top view's outline, named "fallback" in the
+        polygon's quality.
     """
 
     plane_tolerance_mm: float = 12.0
@@ -61,7 +63,7 @@ class PerceptionOptions:
     seed: int = 0
     plate_z_mm: float = 0.0
     calibrate_range: bool = True
-    refine_outline: bool = True
+    refine_outline: bool = False
 
     WORKFLOW_KEYS: ClassVar[tuple[str, ...]] = (
         "recordings_dir",

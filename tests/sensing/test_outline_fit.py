@@ -12,6 +12,7 @@ from cagepipe.sensing.perception_options import PerceptionOptions
 from cagepipe.sensing.polygon_file import check_polygon_file, vertex_covariance_mm2
 from cagepipe.sensing.sr4000 import Frame, NoiseModel, simulate_capture
 
+REFINED = PerceptionOptions(refine_outline=True)
 SQUARE = np.array([[-25.0, -25.0], [25.0, -25.0], [25.0, 25.0], [-25.0, 25.0]])
 
 
@@ -30,7 +31,7 @@ def _capture(outline, pose, *, noise: float, seed: int = 5, frames: int = 20):
 def test_a_straight_edge_at_a_sub_pixel_offset_is_located_within_0_3_mm(offset_px):
     side_mm = 3.44  # a pixel's footprint on a 30 mm high top at 0.8 m
     capture = _capture(SQUARE, (300.0 + offset_px * side_mm, 2.0, 0.1), noise=1.0)
-    seen = perceive(capture)
+    seen = perceive(capture, options=REFINED)
     assert seen.quality["outline_method"] == "refined"
     a, b = capture.truth.polygon_table_mm[1:3]  # the edge facing away from the camera
     along = (b - a) / np.linalg.norm(b - a)
@@ -47,7 +48,7 @@ def test_a_4_mm_wide_spike_is_kept_at_1x():
         [[-20, -20], [20, -20], [20, -2], [42, -2], [42, 2], [20, 2], [20, 20], [-20, 20]], float
     )
     capture = _capture(spike, (300.0, 0.0, 0.3), noise=1.0, seed=2)
-    seen = perceive(capture)
+    seen = perceive(capture, options=REFINED)
     truth = Polygon(capture.truth.polygon_table_mm)
     assert seen.quality["outline_method"] == "refined"
     thin = shapely.intersection(truth.geometry, shapely.Point(*truth.vertices_mm[3]).buffer(18.0))
@@ -63,7 +64,7 @@ def test_a_4_mm_wide_spike_is_kept_at_1x():
 )
 def test_a_corner_is_not_rounded_by_more_than_0_5_mm_at_0x():
     capture = _capture(SQUARE, (300.0, 3.0, 0.5), noise=0.0)
-    seen = perceive(capture)
+    seen = perceive(capture, options=REFINED)
     assert seen.quality["outline_method"] == "refined"
     gaps = [
         shapely.distance(shapely.Point(*c), seen.polygon.geometry.boundary)
@@ -84,7 +85,7 @@ def test_the_fallback_is_taken_and_named_when_the_fit_fails(monkeypatch):
         return type("Result", (), {"x": x, "cost": 1.0, "fun": np.zeros(3), "jac": np.eye(len(x))})
 
     monkeypatch.setattr(outline_fit, "least_squares", folding)
-    seen = perceive(capture)
+    seen = perceive(capture, options=REFINED)
     assert seen.quality["outline_method"] == "fallback"
     assert "not a simple polygon" in seen.quality["outline_fallback_reason"]
     np.testing.assert_allclose(seen.polygon.vertices_mm, top_view.polygon.vertices_mm)
@@ -98,15 +99,15 @@ def test_bad_and_degenerate_frames_keep_their_clear_errors():
         for f in capture.frames
     )
     with pytest.raises(CaptureError, match="all NaN"):
-        perceive(type(capture)(nan, capture.camera, capture.T_base_camera))
-    one = perceive(_capture(SQUARE, (300.0, 0.0, 0.0), noise=1.0, frames=1))
+        perceive(type(capture)(nan, capture.camera, capture.T_base_camera), options=REFINED)
+    one = perceive(_capture(SQUARE, (300.0, 0.0, 0.0), noise=1.0, frames=1), options=REFINED)
     assert one.verdict == "target"  # one frame: no spread to measure, still an outline
     assert one.quality["outline_method"] in {"refined", "fallback"}
 
 
 def test_the_covariance_is_one_2x2_block_per_vertex_in_the_polygon_file():
     capture = _capture(SQUARE, (300.0, 0.0, 0.3), noise=1.0, frames=10)
-    seen = perceive(capture)
+    seen = perceive(capture, options=REFINED)
     content = check_polygon_file(seen.to_json(capture="c", base_frame="base_link"), source="c")
     cov = vertex_covariance_mm2(content)
     assert cov.shape == (len(content["vertices_base_mm"]), 2, 2)

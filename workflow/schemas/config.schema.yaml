@@ -289,10 +289,12 @@ properties:
           tolerance δ (mm, about a finger's manufacturing tolerance): a proven cage holds with
           every finger thinner by δ, an escape is an exact path, and what is neither is
           marginal (an escape proven for fingers thinner by at most 2δ); the finest grid
-          follows from δ, so no answer is left undecided by the grids
-        type: number
+          follows from δ, so no answer is left undecided by the grids; null: no tolerance
+          (cage, escape or undecided at the default floor), the default while δ = 0.05 mm
+          costs minutes on some recordings
+        type: [number, "null"]
         minimum: 0.01
-        default: 0.05
+        default: null
   capture:
     description: SR4000 captures and perception (target perceive)
     type: object
@@ -328,6 +330,10 @@ properties:
         description: plate height in the arm base frame; the range calibration moves the fitted plate there
         type: number
         default: 0.0
+      refine_outline:
+        description: refine the outline with the SR4000's forward model (sub-pixel vertices, per-vertex covariance); off by default, as the refined outlines move plans of the committed recordings and cost 1.5-3 s a capture
+        type: boolean
+        default: false
   replay:
     description: replay of the capture plans on the Katana 450 6M90A (target replay)
     type: object

@@ -14,16 +14,18 @@ class CertifyOptions:
 
     Attributes
     ----------
-    delta_mm : float
+    delta_mm : float or None
         Tolerance δ (mm): a cage holds with every finger thinner by δ, an escape is an exact
-        path, and what is neither is marginal (`Refinement.delta_mm`). About a finger's
-        manufacturing tolerance.
+        path, and what is neither is marginal (`Refinement.delta_mm`); about a finger's
+        manufacturing tolerance, e.g. 0.05. None: no tolerance (cage, escape or undecided at
+        the default floor), the default while δ = 0.05 mm costs minutes on some recordings.
     """
 
-    delta_mm: float = 0.05
+    delta_mm: float | None = None
 
     def __post_init__(self) -> None:
-        require(self.delta_mm >= 0.01, "certify.delta_mm", self.delta_mm, ">= 0.01 mm")
+        if self.delta_mm is not None:
+            require(self.delta_mm >= 0.01, "certify.delta_mm", self.delta_mm, ">= 0.01 mm")
 
     @property
     def refinement(self) -> Refinement:
