@@ -119,14 +119,17 @@ def require_seed(value: int, key: str) -> None:
     require(0 <= value <= SEED_MAX, key, value, f"an integer 0..{SEED_MAX}")
 
 
+def repeated(values) -> list:
+    """The values that `values` holds more than once, in sorted order."""
+    return sorted(v for v, n in collections.Counter(values).items() if n > 1)
+
+
 def require_distinct(values: tuple, key: str) -> None:
     """ConfigError naming `key` and the repeated value when a list holds one twice (its
     entries would give results of the same id)."""
-    repeated = [v for v, n in collections.Counter(values).items() if n > 1]
-    if repeated:
-        raise ConfigError(
-            f"{key} = {list(values)!r} repeats {repeated[0]!r}; valid: distinct values"
-        )
+    twice = repeated(values)
+    if twice:
+        raise ConfigError(f"{key} = {list(values)!r} repeats {twice[0]!r}; valid: distinct values")
 
 
 def _config_key(cls: type, field: str) -> str:

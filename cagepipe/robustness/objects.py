@@ -6,7 +6,6 @@ outlines in mm in the object's own frame.
 
 from __future__ import annotations
 
-import collections
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -18,6 +17,7 @@ from cagepipe import shapes
 from cagepipe.errors import CagepipeError, InputFileError
 from cagepipe.files import read_json, write_json
 from cagepipe.geometry.polygon import Polygon, polygon_from_json
+from cagepipe.options import repeated
 from cagepipe.shapes.shape import DIAMETER_MM
 
 FORMAT_VERSION = 1
@@ -188,9 +188,6 @@ def check_object_set(objects: Sequence[TargetObject], *, source: str) -> None:
     """InputFileError naming `source` unless the set is non-empty with distinct ids."""
     if not objects:
         raise InputFileError(f"{source}: no objects; valid: a non-empty object set")
-    counts = collections.Counter(o.id for o in objects)
-    repeated = sorted(i for i, n in counts.items() if n > 1)
-    if repeated:
-        raise InputFileError(
-            f"{source}: object id {repeated[0]!r} is repeated; valid: distinct ids"
-        )
+    twice = repeated(o.id for o in objects)
+    if twice:
+        raise InputFileError(f"{source}: object id {twice[0]!r} is repeated; valid: distinct ids")

@@ -5,7 +5,6 @@ w is the inter-finger distance along x (the actuated one), h along y (fixed); le
 
 from __future__ import annotations
 
-import collections
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +16,7 @@ from cagepipe.errors import FormationError, InputFileError
 from cagepipe.files import read_json, write_json
 from cagepipe.geometry.formation import basic_design_grid
 from cagepipe.limits import check_memory
+from cagepipe.options import repeated
 
 FORMAT_VERSION = 1
 
@@ -132,11 +132,10 @@ def check_formation_list(
     finger radius finite >= 0 and the background diameter finite > 0 (mm)."""
     if not formations:
         raise FormationError(f"{source}: no formations; valid: a non-empty list")
-    counts = collections.Counter(f.id for f in formations)
-    repeated = sorted(i for i, n in counts.items() if n > 1)
-    if repeated:
+    twice = repeated(f.id for f in formations)
+    if twice:
         raise FormationError(
-            f"{source}: formation id {repeated[0]!r} is repeated; valid: distinct ids"
+            f"{source}: formation id {twice[0]!r} is repeated; valid: distinct ids"
         )
     if not (math.isfinite(finger_radius_mm) and finger_radius_mm >= 0):
         raise FormationError(
