@@ -86,6 +86,8 @@ plan:
   min_success: 0.9
   chance_samples: 32
   chance_confirm: 96
+  chance_control_mm: 0.0  # the arm's control error the chance plan's samples carry
+  chance_control_deg: 0.0
 certify:
   delta_mm: null  # no tolerance; 0.05 (mm) makes plans δ-robust, at minutes on some captures
 capture:

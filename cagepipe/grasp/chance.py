@@ -53,6 +53,9 @@ class ChanceOptions:
     opening_step_mm : float
         Spacing of the wide descents' openings.
     seed : int
+    control_xy_mm, control_theta_deg : float
+        Bounds of the arm's uniform control error in x and y, and in θ, that every sample
+        also carries (config plan.chance_control_mm, plan.chance_control_deg; 0: exact).
     """
 
     min_success: float = 0.9
@@ -61,6 +64,8 @@ class ChanceOptions:
     n_orientations: int = 24
     opening_step_mm: float = 10.0
     seed: int = 0
+    control_xy_mm: float = 0.0
+    control_theta_deg: float = 0.0
 
     def __post_init__(self) -> None:
         if not 0 <= self.min_success <= 1:
@@ -74,6 +79,17 @@ class ChanceOptions:
             raise PlanError(
                 f"wide descents' opening step must be > 0 mm, got {self.opening_step_mm}"
             )
+        control = (self.control_xy_mm, self.control_theta_deg)
+        if not all(np.isfinite(v) and v >= 0 for v in control):
+            raise PlanError(
+                f"plan.chance_control_mm and chance_control_deg must be finite and >= 0, got "
+                f"{self.control_xy_mm} and {self.control_theta_deg}"
+            )
+
+    @property
+    def control_mm_rad(self) -> tuple[float, float, float]:
+        """The control error bounds (c_xy_mm, c_xy_mm, c_θ_rad) of the samples."""
+        return (self.control_xy_mm, self.control_xy_mm, float(np.radians(self.control_theta_deg)))
 
 
 @dataclass(frozen=True)
@@ -186,8 +202,8 @@ def plan_chance(
                             wide_candidates(polygon, hand, opt)])  # fmt: skip
     kinds = [CERTIFIED] * len(certified) + [WIDE] * (len(candidates) - len(certified))
     rng = np.random.default_rng(opt.seed)
-    draw = {"bound_mm": bound_mm, "covariance_mm2": covariance_mm2,
-            "pose_sigma_mm": pose_sigma_mm, "settings": sampler}  # fmt: skip
+    draw = {"bound_mm": bound_mm, "covariance_mm2": covariance_mm2, "settings": sampler,
+            "pose_sigma_mm": pose_sigma_mm, "control_mm_rad": opt.control_mm_rad}  # fmt: skip
     ranking = sample_outlines(polygon, opt.samples, **draw, seed=rng)
     _, held = predict(list(ranking.outlines), hand, candidates)
     wins = held.sum(axis=1)
@@ -198,7 +214,7 @@ def plan_chance(
     _, ok = predict(list(confirm.outlines), hand, candidates[best : best + 1])
     k, n = int(ok.sum()), opt.confirm_samples
     low, high = (float(v) for v in wilson(k, n))
-    rests_on = _rests_on(ranking)
+    rests_on = _rests_on(ranking, opt)
     accepted = low >= opt.min_success
     estimate = (
         f"estimated success {k}/{n} = {k / n:.2f} (95 % interval {low:.2f}–{high:.2f}) over "
@@ -216,8 +232,13 @@ def plan_chance(
     )  # fmt: skip
 
 
-def _rests_on(samples: OutlineSamples) -> str:
+def _rests_on(samples: OutlineSamples, options: ChanceOptions) -> str:
+    control = (
+        f", control error ±{options.control_xy_mm:g} mm, ±{options.control_theta_deg:g}°"
+        if options.control_xy_mm or options.control_theta_deg
+        else ""
+    )
     return (
-        f"outline samples (Gaussian boundary perturbation model, {samples.rests_on}) scored by "
-        f"the geometric squeeze model (grasp.outcome_model)"
+        f"outline samples (Gaussian boundary perturbation model, {samples.rests_on}{control}) "
+        f"scored by the geometric squeeze model (grasp.outcome_model)"
     )

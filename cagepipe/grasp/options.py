@@ -40,6 +40,8 @@ class PlanOptions:
     min_success: float = 0.9
     chance_samples: int = 32
     chance_confirm: int = 96
+    chance_control_mm: float = 0.0
+    chance_control_deg: float = 0.0
 
     def __post_init__(self) -> None:
         require(self.width_step_mm > 0, "plan.width_step_mm", self.width_step_mm, "> 0 mm")
@@ -51,4 +53,6 @@ class PlanOptions:
     @property
     def chance(self) -> ChanceOptions:
         """The chance planner's options of `plan --chance`."""
-        return ChanceOptions(self.min_success, self.chance_samples, self.chance_confirm)
+        return ChanceOptions(self.min_success, self.chance_samples, self.chance_confirm,
+                             control_xy_mm=self.chance_control_mm,
+                             control_theta_deg=self.chance_control_deg)  # fmt: skip

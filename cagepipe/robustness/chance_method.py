@@ -1,8 +1,9 @@
 """The caging_chance method of the robustness experiment (`grasp.chance` on what is seen).
 
 It plans on the perceived polygon (the true one in the oracle and pose conditions, with a
-bound of 0: the sampler's floor) over perception's error bound, with the proven cages of
-the optimal certified plan as candidates. The hand descends at the chosen pre-grasp opening
+bound of 0: the sampler's floor) over perception's error bound (in the combined condition the
+samples also carry the condition's control error, the arm's known accuracy), with the proven
+cages of the optimal certified plan as candidates. The hand descends at the chosen pre-grasp opening
 and squeezes to its minimum width (force-limited). For the calibration table the chosen
 pre-grasp is picked in physics even when the plan is refused (`observed_success`), so that
 every predicted probability is set against an observed outcome.
@@ -22,6 +23,8 @@ from cagepipe.physics.scene import HandModel
 from cagepipe.robustness.scoring import score_physics
 
 METHOD = "caging_chance"
+CONTROLLED = "caging_chance (control error)"
+"""Key of the method's plan for the combined condition, whose samples carry its control error."""
 COLUMNS = ("chance_success", "chance_low", "chance_high", "chance_kind", "observed_success")
 """Trial-table columns of the method (null for the other methods)."""
 

@@ -24,6 +24,7 @@ from cagepipe.geometry.formation import Hand
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.grasp import certified as certified_selection
 from cagepipe.grasp.antipodal import plan_antipodal
+from cagepipe.grasp.chance import ChanceOptions
 from cagepipe.grasp.plan import PLANNED, Plan, plan_grasp
 from cagepipe.grasp.robust import RobustPlan, plan_robust
 from cagepipe.robustness import chance_method
@@ -127,9 +128,9 @@ def _robust_grasp(plan: RobustPlan | str) -> PlannedGrasp:
     )  # fmt: skip
 
 
-def _chance_grasp(seen: Seen, hand: Hand, optimal, options: RobustnessOptions) -> PlannedGrasp:
+def _chance_grasp(seen: Seen, hand: Hand, optimal, options: ChanceOptions) -> PlannedGrasp:
     """caging_chance (`robustness.chance_method`): accepted on its Wilson lower bound."""
-    c = chance_method.plan_method(seen.polygon, seen.bound_mm, hand, optimal, options.chance)
+    c = chance_method.plan_method(seen.polygon, seen.bound_mm, hand, optimal, options)
     ms = c.elapsed_ms + (0.0 if isinstance(optimal, str) else optimal.elapsed_ms["total"])
     x, y, theta, width = c.pregrasp
     reason = "" if c.accepted else c.reason
@@ -139,9 +140,16 @@ def _chance_grasp(seen: Seen, hand: Hand, optimal, options: RobustnessOptions) -
 
 
 def plan_methods(
-    seen: Seen, options: RobustnessOptions, grid: Grid, rng: np.random.Generator
+    seen: Seen,
+    options: RobustnessOptions,
+    grid: Grid,
+    rng: np.random.Generator,
+    *,
+    controlled: bool = False,
 ) -> dict[str, PlannedGrasp]:
-    """Every method's grasp planned on `seen` (one capture, one polygon)."""
+    """Every method's grasp planned on `seen` (one capture, one polygon); with `controlled`,
+    also caging_chance planned for the combined condition's control error, under
+    `chance_method.CONTROLLED`."""
     hand, square, jaw = options.hand, options.square_hand, options.jaw
     if seen.polygon is None:
         return {m: PlannedGrasp(False, f"perception: {seen.reason}") for m in METHODS}
@@ -164,7 +172,11 @@ def plan_methods(
         "caging_robust": _robust_grasp(made["robust"]),
     }
     out["caging_wide"] = _wide_grasp(out["caging_optimal"], seen.polygon, hand)
-    out[chance_method.METHOD] = _chance_grasp(seen, hand, made["optimal"], options)
+    out[chance_method.METHOD] = _chance_grasp(seen, hand, made["optimal"], options.chance)
+    if controlled:
+        out[chance_method.CONTROLLED] = _chance_grasp(
+            seen, hand, made["optimal"], options.chance_controlled
+        )
     opt = made["optimal"]
     if isinstance(opt, Plan) and opt.verdict == PLANNED:
         q, margin = _random_certified(opt, rng)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import ClassVar
 
 from cagepipe.caging.cspace import Grid
@@ -160,9 +160,16 @@ class RobustnessOptions:
 
     @property
     def chance(self) -> ChanceOptions:
-        """caging_chance's planner options (the experiment's seed)."""
+        """caging_chance's planner options (the experiment's seed; execution exact)."""
         return ChanceOptions(self.min_success, self.chance_samples, self.chance_confirm,
                              seed=self.seed)  # fmt: skip
+
+    @property
+    def chance_controlled(self) -> ChanceOptions:
+        """caging_chance's planner options in the *combined* condition: its samples carry the
+        condition's control error (the arm's known accuracy)."""
+        return replace(self.chance, control_xy_mm=self.control_xy_mm,
+                       control_theta_deg=self.control_theta_deg)  # fmt: skip
 
     @property
     def jaw(self) -> ParallelJaw:

@@ -153,13 +153,18 @@ def run_object(
             if condition.noise not in cache:
                 seen = _see(obj, pose, truth, condition, capture_seed, options)
                 rng = np.random.default_rng([options.seed, base, c, 1])
-                cache[condition.noise] = (seen, plan_methods(seen, options, grid, rng))
+                controlled = condition.noise == options.combined_level
+                cache[condition.noise] = (
+                    seen, plan_methods(seen, options, grid, rng, controlled=controlled)
+                )  # fmt: skip
                 if condition.noise is None:
                     true_cages = _true_cages(truth, options, grid)
             seen, grasps = cache[condition.noise]
             error = condition.error(unit, options)
             for method in METHODS:
                 grasp = grasps[method]
+                if method == chance_method.METHOD and condition.name == "combined":
+                    grasp = grasps.get(chance_method.CONTROLLED, grasp)
                 h = square if method == "caging_square" else hand
                 row, record = _trial(
                     method, grasp, truth, error, h, true_cages, options,

@@ -7,7 +7,11 @@ the outline's outward normal by a draw of a periodic Gaussian process in arc len
     δ(s) = μ_out(s) + σ_n(s) z(s),   z ~ GP(0, exp(−c(Δs)² / (2 ℓ²))),
 
 (c: the chord of arc Δs on a circle as long as the outline, ≈ Δs), then the whole outline is
-moved by a rigid pose error (dx, dy, dθ) ~ N(0, σ_pose²) about its centroid. σ_n comes from a
+moved by a rigid pose error (dx, dy, dθ) about its centroid: N(0, σ_pose²) (perception's pose
+doubt) plus, for the arm's control error, the inverse of a hand error drawn uniformly in
+±(c_xy, c_xy, c_θ) (the hand's error relative to the object, taken about the outline's centroid
+rather than the hand's centre: the hand descends over the object, so the two differ by
+c_θ × their offset, under 0.4 mm for 2° and 10 mm). σ_n comes from a
 per-vertex covariance Σ_i (mm², (N, 2, 2)) when perception publishes one (σ_n² = n_iᵀ Σ_i n_i
 at the nearest vertex), otherwise from the error bound: the bound stands for the 95th
 percentile of the boundary error, so σ_n = `scale` · bound / 1.96 (a half-normal's 95th
@@ -146,6 +150,7 @@ def sample_outlines(
     bound_mm: float | None = None,
     covariance_mm2: np.ndarray | None = None,
     pose_sigma_mm: float = 0.0,
+    control_mm_rad: tuple[float, float, float] = (0.0, 0.0, 0.0),
     settings: SamplerSettings | None = None,
     seed: int | np.random.Generator = 0,
 ) -> OutlineSamples:
@@ -164,6 +169,8 @@ def sample_outlines(
     pose_sigma_mm : float
         Standard deviation of the rigid translation per axis (mm); the rotation's is this over
         the outline's radius of gyration (rad).
+    control_mm_rad : (c_xy_mm, c_xy_mm, c_θ_rad)
+        Bounds of the hand's uniform control error (module docstring).
     settings : SamplerSettings
     seed : int or numpy Generator
     """
@@ -206,6 +213,11 @@ def sample_outlines(
         pose_sigma_mm,
         pose_sigma_mm / max(gyration, 1e-9),
     ]
+    control = np.asarray(control_mm_rad, dtype=np.float64)
+    if control.shape != (3,) or not (np.all(np.isfinite(control)) and np.all(control >= 0)):
+        raise PolygonError(f"control error bounds must be 3 finite values >= 0, got {control}")
+    if control.any():  # (no draw otherwise: the samples stay those of the same seed without it)
+        pose -= rng.uniform(-1.0, 1.0, (int(n_samples), 3)) * control
     outlines = np.empty(int(n_samples), dtype=object)
     for k in range(int(n_samples)):
         moved = points + shift[k, :, None] * normals - centre

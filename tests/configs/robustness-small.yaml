@@ -1,5 +1,6 @@
 # A tiny robustness experiment for the tests: two demo objects and one MPEG-7 shape, one capture
-# per noise level (0x, 1x), a coarse C-space and coarse width and antipodal steps.
+# per noise level (0x, 1x) of 5 frames, a coarse C-space, coarse width and antipodal steps and few
+# chance samples.
 #   snakemake --configfile tests/configs/robustness-small.yaml --cores 2 robustness
 grid:
   ntheta_boxes: 72
@@ -14,3 +15,6 @@ robustness:
   antipodal_offset_step_mm: 3.0
   grid_boxes_xy: 98
   max_failure_logs: 5
+  frames: 5
+  chance_samples: 8
+  chance_confirm: 24

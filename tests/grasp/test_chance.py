@@ -45,6 +45,21 @@ def test_an_object_the_fingers_land_on_in_most_samples_is_refused():
     assert rough.success < 0.5 and not rough.accepted
 
 
+def test_a_control_error_wider_than_the_clearance_lowers_the_estimate():
+    # the open hand clears the 64 mm block by 3 mm on each side; a ±6 mm control error in x
+    # puts a finger on the block in about half the samples, which the plan must count
+    wide = Polygon(np.array([[268, -10], [332, -10], [332, 10], [268, 10]], dtype=float))
+    fast = {"samples": 16, "confirm_samples": 48, "n_orientations": 1}
+    exact = plan_chance(wide, HAND, bound_mm=0.3, options=ChanceOptions(**fast))
+    shaky = plan_chance(wide, HAND, bound_mm=0.3,
+                        options=ChanceOptions(**fast, control_xy_mm=6.0))  # fmt: skip
+    assert exact.success > 0.9
+    assert shaky.success < 0.75 and not shaky.accepted
+    assert "control error ±6 mm" in shaky.rests_on
+    with pytest.raises(PlanError, match="chance_control_mm"):
+        ChanceOptions(control_xy_mm=-1.0)
+
+
 def test_a_certified_cage_is_a_candidate_and_ties_go_to_the_clearer_descent():
     block = _square(40.0)
     cage = np.array([[300.0, 0.0, 0.0, 80.0]])  # as clear as the best wide descent

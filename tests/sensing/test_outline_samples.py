@@ -65,6 +65,20 @@ def test_samples_are_valid_polygons_and_carry_their_poses():
     assert np.std(samples.poses_mm_rad[:, 0]) > 0.2
 
 
+def test_samples_carry_the_control_error_within_its_bounds():
+    bounds = (3.0, 3.0, np.radians(5.0))
+    samples = sample_outlines(_circle(20.0), 200, bound_mm=1.0, control_mm_rad=bounds, seed=4)
+    spread = np.abs(samples.poses_mm_rad)
+    assert np.all(spread <= np.array(bounds) + 1e-12)
+    assert np.all(spread.max(axis=0) > 0.9 * np.array(bounds))  # uniform: it fills the box
+    exact = sample_outlines(_circle(20.0), 8, bound_mm=1.0, seed=4)
+    same = sample_outlines(_circle(20.0), 8, bound_mm=1.0, control_mm_rad=(0, 0, 0), seed=4)
+    assert not exact.poses_mm_rad.any()
+    assert all(a.equals_exact(b, 0) for a, b in zip(exact.outlines, same.outlines, strict=True))
+    with pytest.raises(PolygonError, match="control error"):
+        sample_outlines(_circle(20.0), 4, bound_mm=1.0, control_mm_rad=(-1.0, 0.0, 0.0))
+
+
 def test_sampler_needs_an_error_model():
     with pytest.raises(PolygonError, match="error bound"):
         sample_outlines(_circle(20.0), 4, bound_mm=float("nan"))

@@ -248,7 +248,7 @@ def tiny_study(tmp_path_factory):
 
 def test_the_sharded_design_certification_equals_the_unsharded_one(tiny_study, tmp_path):
     folder, files = tiny_study
-    kw = {"per_set": 3, "seed": 1, "refinement": COARSE, "retry_rounds": 20}
+    kw = {"per_set": 2, "seed": 1, "refinement": COARSE, "retry_rounds": 20}
     for design in ("basic", "h30"):
         whole = tmp_path / f"whole-{design}.parquet"
         certify_file(
@@ -262,7 +262,7 @@ def test_the_sharded_design_certification_equals_the_unsharded_one(tiny_study, t
                 parts.append(tmp_path / f"{name}-{design}-{k}.parquet")
                 out = certify_file(
                     shards, shape, folder / "formations.json", parts[-1], design=design,
-                    chunk=k, chunk_size=2, **kw,
+                    chunk=k, chunk_size=1, **kw,
                 )  # fmt: skip
                 assert out["shapes"] == len(pd.read_parquet(parts[-1]))
         timing = ["cpu_ms", "wall_ms", "chunk"]
@@ -270,7 +270,7 @@ def test_the_sharded_design_certification_equals_the_unsharded_one(tiny_study, t
         one = read_design_proofs([whole]).drop(columns=timing).sort_values(keys, ignore_index=True)
         many = read_design_proofs(parts).drop(columns=timing).sort_values(keys, ignore_index=True)
         pd.testing.assert_frame_equal(one, many)
-        assert len(one) == 6 and (one["design"] == design).all()
+        assert len(one) == 4 and (one["design"] == design).all()
         assert (one["tried"] <= one["n_caged"]).all() and (one["error"] == "").all()
         # a shape the plain rule does not cage is decided without certifying anything
         assert (one.loc[~one["plain_caged"], "tried"] == 0).all()

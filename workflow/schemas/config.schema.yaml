@@ -279,6 +279,18 @@ properties:
         type: integer
         minimum: 1
         default: 96
+      chance_control_mm:
+        description: >-
+          bound (mm) of the arm's uniform control error in x and y that `plan --chance`'s
+          samples carry (0: the hand goes exactly where it is sent)
+        type: number
+        minimum: 0
+        default: 0.0
+      chance_control_deg:
+        description: bound (degrees) of the arm's uniform control error in θ of those samples
+        type: number
+        minimum: 0
+        default: 0.0
   certify:
     description: certification where a verdict drives a robot (plans, cage --certify)
     type: object
