@@ -51,6 +51,20 @@ def _rates(path: Path, accepted: float) -> None:
     pd.DataFrame(rows).to_csv(path, index=False)
 
 
+def _paired_and_calibration(folder: Path) -> None:
+    """mcnemar.csv (caging_chance against the jaw, combined 1×) and calibration.csv (two
+    pooled bins) of a robustness run."""
+    tests = [{"method": "antipodal", "reference": "caging_chance", "condition": c,
+              "level": 1.0, "scoring": "physics", "pairs": 30, "only_reference": 9,
+              "only_method": 1, "p_value": 0.0216} for c in ("shape", "combined")]  # fmt: skip
+    pd.DataFrame(tests).to_csv(folder / "mcnemar.csv", index=False)
+    bins = pd.DataFrame({"condition": "all", "bin_low": [0.8, 0.9], "bin_high": [0.9, 1.0],
+                         "n": [12, 40], "predicted": [0.85, 0.97], "observed": [0.75, 0.95],
+                         "observed_low": [0.47, 0.84], "observed_high": [0.91, 0.99],
+                         "difference": [-0.1, -0.02], "brier": 0.061})  # fmt: skip
+    bins.to_csv(folder / "calibration.csv", index=False)
+
+
 def _rate_table(path: Path, **keys: list) -> None:
     df = pd.DataFrame(keys).assign(n_shapes=1000, n_caged=856, rate=0.856)
     df = df.assign(ci_low=0.833, ci_high=0.876)
@@ -75,6 +89,7 @@ def results(tmp_path: Path) -> Path:
     _rate_table(root / "study/tables/row_rate.csv", set=["random_c", "random_c"], h_mm=[20, 30])
     _claims(root / "robustness/claims.csv", "reproduced", sample=False)
     _rates(root / "robustness/rates.csv", accepted=0.9)
+    _paired_and_calibration(root / "robustness")
     _benchmark(root / "benchmarks/plan/box.tsv", 2.0, 1.5)
     _benchmark(root / "benchmarks/plan/star_7.tsv", 70.0, 60.0)
     _benchmark(root / "benchmarks/robustness_trials/robustness/box.tsv", 10.0, 8.0)
@@ -100,6 +115,10 @@ def test_default_pages_carry_the_stamp_and_the_results(results: Path, tmp_path: 
     assert "| pose 7 mm, physics | 90 / 50 / 45 [10, 60] | 90 / 50 / 45 [10, 60] |" in robustness
     assert "| shape 1×, physics |" in robustness
     assert "Trials per cell: 30." in robustness
+    assert "| caging_chance | antipodal | 30 | 9 | 1 | 0.022 |" in robustness
+    assert robustness.count("| caging_chance | antipodal |") == 1  # combined 1× only
+    assert "Brier score 0.061" in robustness
+    assert "| 0.9–1.0 | 40 | 97.0 % | 95.0 % [84.0, 99.0] | -2.0 |" in robustness
     timings = (out / "timings.md").read_text()
     assert "| `plan` | 2 | 1 min 12 s | 1 min 10 s | 1 min 2 s | 151 |" in timings
     assert "| `robustness_trials/robustness` | 1 | 10.0 s |" in timings
@@ -119,6 +138,7 @@ def test_a_long_run_page_is_kept_until_its_results_exist(results: Path, tmp_path
 
     _claims(results / "robustness_full/claims.csv", "not reproduced", sample=False)
     _rates(results / "robustness_full/rates.csv", accepted=0.0)
+    _paired_and_calibration(results / "robustness_full")
     written, kept = write_pages(results, out, STAMP)
     assert "robustness_full" in written and "robustness_full" not in kept
     text = (out / "robustness_full.md").read_text()

@@ -185,6 +185,42 @@ def robustness_rates_section(path: Path) -> list[str]:
     )
 
 
+def paired_section(path: Path, *, condition: str = "combined", level: float = 1.0) -> list[str]:
+    """`mcnemar.csv`'s physics tests in one condition: per reference and rival, the discordant
+    pairs and the exact p-value."""
+    cols = ["reference", "method", "condition", "level", "scoring", "pairs", "only_reference"]
+    df = _need(_read_csv(path), [*cols, "only_method", "p_value"], path)
+    df = df[(df["condition"] == condition) & (df["level"] == level) & (df["scoring"] == "physics")]
+    rows = [
+        [r.reference, r.method, int(r.pairs), int(r.only_reference), int(r.only_method),
+         f"{r.p_value:.2g}"]
+        for r in df.itertuples()
+    ]  # fmt: skip
+    header = ["reference", "rival", "pairs", "reference only", "rival only", "p"]
+    note = f"{condition} {level:g}×, physics score, exact McNemar tests."
+    return [note, "", *table(rows, header)]
+
+
+def calibration_section(path: Path) -> list[str]:
+    """`calibration.csv`'s pooled bins: trials, mean prediction, observed success [Wilson]."""
+    cols = ["condition", "bin_low", "bin_high", "n", "predicted", "observed", "observed_low"]
+    df = _need(_read_csv(path), [*cols, "observed_high", "difference", "brier"], path)
+    pooled = df[df["condition"] == "all"]
+    if pooled.empty:
+        return ["No caging_chance trial has an observed outcome."]
+    rows = [
+        [f"{r.bin_low:.1f}–{r.bin_high:.1f}", int(r.n), pct(r.predicted),
+         pct(r.observed, r.observed_low, r.observed_high), f"{100 * r.difference:+.1f}"]
+        for r in pooled.itertuples()
+    ]  # fmt: skip
+    return [
+        f"caging_chance's predicted success against the physics outcome of its chosen pre-grasp "
+        f"(refused ones too), all conditions pooled; Brier score {pooled['brier'].iloc[0]:.3f}.",
+        "",
+        *table(rows, ["predicted bin", "trials", "mean prediction", "observed [95 %]", "points"]),
+    ]
+
+
 def _span(low: int, high: int) -> str:
     return f"{low}" if low == high else f"{low}–{high}"
 
@@ -298,6 +334,14 @@ def _robustness(experiment: str) -> Callable[[Path], list[str]]:
             "## Rates",
             "",
             *robustness_rates_section(folder / "rates.csv"),
+            "",
+            "## Paired tests",
+            "",
+            *paired_section(folder / "mcnemar.csv"),
+            "",
+            "## Calibration of the chance planner",
+            "",
+            *calibration_section(folder / "calibration.csv"),
         ]
 
     return body
@@ -347,7 +391,12 @@ PAGES = (
     Page(
         "robustness",
         "Robustness (default target)",
-        ("robustness/claims.csv", "robustness/rates.csv"),
+        (
+            "robustness/claims.csv",
+            "robustness/rates.csv",
+            "robustness/mcnemar.csv",
+            "robustness/calibration.csv",
+        ),
         False,
         _robustness("robustness"),
     ),
@@ -382,7 +431,12 @@ PAGES = (
     Page(
         "robustness_full",
         "Robustness, full object set (target `robustness_full`)",
-        ("robustness_full/claims.csv", "robustness_full/rates.csv"),
+        (
+            "robustness_full/claims.csv",
+            "robustness_full/rates.csv",
+            "robustness_full/mcnemar.csv",
+            "robustness_full/calibration.csv",
+        ),
         True,
         _robustness("robustness_full"),
     ),

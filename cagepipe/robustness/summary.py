@@ -19,6 +19,8 @@ import pandas as pd
 
 from cagepipe.files import atomic_path
 from cagepipe.robustness.calibration import calibration, plot_calibration
+from cagepipe.robustness.chance_method import METHOD as CHANCE
+from cagepipe.robustness.chance_targets import chance_target_rows
 from cagepipe.robustness.conditions import CONDITIONS
 from cagepipe.robustness.figures import plot_coverage, plot_rates
 from cagepipe.robustness.scoring import METHODS, SCORINGS
@@ -82,18 +84,21 @@ def rates(trials: pd.DataFrame, *, n_boot: int = 2000, seed: int = 0) -> pd.Data
     return _order(pd.DataFrame(out))
 
 
-def paired_tests(trials: pd.DataFrame, reference: str = REFERENCE) -> pd.DataFrame:
-    """Exact McNemar tests of `reference` against each other method on unconditional success,
-    paired on (object, capture) within each condition × level × scoring."""
+def paired_tests(
+    trials: pd.DataFrame, references: Sequence[str] = (REFERENCE, CHANCE)
+) -> pd.DataFrame:
+    """Exact McNemar tests of each of `references` against every other method on unconditional
+    success, paired on (object, capture) within each condition × level × scoring."""
     long = scored(trials)
     out = []
     for (condition, level, scoring), g in long.groupby(KEYS[1:], sort=False):
         success = g.pivot_table(
             index=["object", "capture"], columns="method", values="success", aggfunc="first"
         )
-        if reference not in success:
-            continue
-        for other in (m for m in METHODS if m != reference and m in success):
+        for reference, other in (
+            (r, m) for r in references if r in success for m in METHODS
+            if m != r and m in success
+        ):  # fmt: skip
             both = success[[reference, other]].dropna()
             test = mcnemar(both[reference].astype(bool), both[other].astype(bool))
             out.append(
@@ -176,7 +181,8 @@ def claims(table: pd.DataFrame, tests: pd.DataFrame, *, level: float = 1.0) -> p
         )
     if not tests.empty:
         t = tests[
-            (tests["method"] == "antipodal")
+            (tests["reference"] == REFERENCE)
+            & (tests["method"] == "antipodal")
             & (tests["condition"] == "combined")
             & np.isclose(tests["level"], level)
             & (tests["scoring"] == "physics")
@@ -287,15 +293,17 @@ def summarise(
     write_csv(out_dir / "per_object.csv", per_object)
     write_csv(out_dir / "mcnemar.csv", tests)
     write_csv(out_dir / "coverage.csv", curve)
+    reliability = calibration(trials)
     rows = claims(table, tests)
     finding = robust_finding(trials, table)
     if finding is not None:
         rows = pd.concat([rows, pd.DataFrame([finding])], ignore_index=True)
+    targets = chance_target_rows(table, tests, reliability)
+    rows = pd.concat([rows, targets], ignore_index=True) if not targets.empty else rows
     write_csv(out_dir / "claims.csv", rows)
     write_claims(out_dir / "claims.md", rows)
     plot_rates(table, out_dir / "rates.png")
     plot_coverage(curve, out_dir / "coverage.png")
-    reliability = calibration(trials)
     write_csv(out_dir / "calibration.csv", reliability)
     plot_calibration(reliability, out_dir / "calibration.png")
     return table
