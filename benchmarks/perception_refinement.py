@@ -3,6 +3,7 @@
 
     python benchmarks/perception_refinement.py [--captures 2] [--levels 0 1 2]
         [--mpeg7-dir ../shared/data/mpeg7] [--objects demo-box random_a-0000 ...] [--tsv F]
+        [--sensor sr4000|point]
 
 Objects, poses and capture seeds are the `robustness` section's (workflow/config.yaml): the
 15 objects of `robustness.object_set`, captures c = 0.. with the pose and seed the trials draw.
@@ -13,11 +14,20 @@ median perception CPU time per capture (this process's CPU time; one core). The 
 outline (`refine_outline=False`) is measured on the same captures. Targets (1×): IoU ≥ 0.96,
 p95 ≤ 1.0 mm both ways, Hausdorff ≤ 2.5 mm, none above 6 mm; 0×: p95 ≤ 0.5 mm; coverage
 90-99 %; ≤ 1 s per capture.
+
+`--sensor point` measures on captures of another sensor model (no inverse crime):
+`point_sensor.simulate_point_capture` (point-sampled pixels, Student-t range-proportional noise,
+a range bias growing with incidence) at the level's noise scale, written as a rosbag2 MCAP
+directory by rosbags (`rosbag2.write_rosbag2`) and read back by `capture_reader.read_capture`;
+the truth is the simulation's (rosbag2 files carry none). Targets (1×): IoU ≥ 0.94, p95 ≤ 1.5 mm
+both ways.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import tempfile
 import time
 import zlib
 from pathlib import Path
@@ -30,10 +40,13 @@ from cagepipe.geometry.polygon import Polygon
 from cagepipe.robustness.conditions import ExecutionDraw
 from cagepipe.robustness.objects import object_set
 from cagepipe.robustness.trials import TABLE_XY_MM
+from cagepipe.sensing.capture_reader import read_capture
 from cagepipe.sensing.outline_accuracy import polygon_error
 from cagepipe.sensing.outline_error import two_way_boundary_p95_mm
 from cagepipe.sensing.perception import perceive
 from cagepipe.sensing.perception_options import PerceptionOptions
+from cagepipe.sensing.point_sensor import PointSensorNoise, simulate_point_capture
+from cagepipe.sensing.rosbag2 import write_rosbag2
 from cagepipe.sensing.sr4000 import NoiseModel, simulate_capture
 
 REPO = Path(__file__).resolve().parents[1]
@@ -54,6 +67,17 @@ def _captures(obj, section: dict, n: int):
         )
         ExecutionDraw.draw(draw)
         yield c, pose, int(draw.integers(2**31))
+
+
+def _point_capture(obj, pose, seed: int, level: float, frames: int):
+    """The point-sampled sensor's capture, through a rosbags-written rosbag2 MCAP file."""
+    capture = simulate_point_capture(obj.polygon, pose, height_mm=obj.height_mm, seed=seed,
+                                     n_frames=frames, noise=PointSensorNoise(scale=level),
+                                     name=obj.id)  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        write_rosbag2(Path(tmp) / obj.id, capture)
+        back = read_capture(Path(tmp) / obj.id)
+    return dataclasses.replace(back, truth=capture.truth)
 
 
 def _measure(capture, refine: bool, seed: int) -> dict:
@@ -101,6 +125,7 @@ def main() -> None:
     parser.add_argument("--mpeg7-dir", type=Path, default=REPO / "../shared/data/mpeg7")
     parser.add_argument("--objects", nargs="*", default=None, help="object ids (default all)")
     parser.add_argument("--tsv", type=Path, default=None, help="write the rows here")
+    parser.add_argument("--sensor", choices=("sr4000", "point"), default="sr4000")
     args = parser.parse_args()
     section = yaml.safe_load((REPO / "workflow/config.yaml").read_text())["robustness"]
     objects = object_set(
@@ -118,15 +143,18 @@ def main() -> None:
     for obj in objects:
         for c, pose, seed in _captures(obj, section, args.captures or section["captures"]):
             for level in levels:
-                capture = simulate_capture(
-                    obj.polygon,
-                    pose,
-                    height_mm=obj.height_mm,
-                    seed=seed,
-                    n_frames=section["frames"],
-                    noise=NoiseModel(scale=level),
-                    name=obj.id,
-                )
+                if args.sensor == "point":
+                    capture = _point_capture(obj, pose, seed, level, section["frames"])
+                else:
+                    capture = simulate_capture(
+                        obj.polygon,
+                        pose,
+                        height_mm=obj.height_mm,
+                        seed=seed,
+                        n_frames=section["frames"],
+                        noise=NoiseModel(scale=level),
+                        name=obj.id,
+                    )
                 for refine in (True, False):
                     row = _measure(capture, refine, seed)
                     rows.append(row | {"object": obj.id, "capture": c, "level": level,
