@@ -10,8 +10,9 @@ frames' mean depth and amplitude of the pixels near the outline.
    projected on the top plane; starting from the initial polygon, the contour's point farthest
    from the outline is inserted while it lies more than `INSERT_MM` away (thin parts the
    data show are kept).
-3. Least squares (scipy `least_squares`, trust region, finite differences on the Jacobian's
-   sparsity pattern), from wide to narrow coverage ramps; then every vertex the fit places
+3. Least squares (scipy `least_squares`, trust region; the Jacobian by forward differences,
+   each vertex rendered over only the pixels its two edges reach, the range bias and the prior
+   exactly), from wide to narrow coverage ramps; then every vertex the fit places
    within two standard errors of its neighbours' chord is removed and the fit repeated.
 4. The covariance of the parameters is s² (JᵀJ)⁻¹ (s² the reduced χ²); its 2 × 2 blocks are
    the vertices' covariances (mm², base frame).
@@ -26,10 +27,16 @@ import cv2
 import numpy as np
 import shapely
 from scipy.optimize import least_squares
-from scipy.sparse import lil_matrix
+from scipy.sparse import csr_matrix
 
 from cagepipe.errors import CagepipeError
-from cagepipe.sensing.sensor_model import PixelRays, SceneParameters, render, signed_distance
+from cagepipe.sensing.sensor_model import (
+    PixelRays,
+    SceneParameters,
+    compose,
+    render_parts,
+    signed_distance,
+)
 from cagepipe.sensing.sr4000 import RANGE_STEP_MM, Capture
 
 INSERT_MM = 1.0
@@ -50,6 +57,8 @@ BAND_PIXELS = 2.0
 """Pixels whose centre lies within this many footprints of the outline enter the fit."""
 DEPTH_FLOOR_MM = RANGE_STEP_MM / np.sqrt(12.0)
 AMPLITUDE_FLOOR = 2e-3
+_STEP = np.sqrt(np.finfo(float).eps)
+"""Relative forward-difference step of the Jacobian (scipy's '2-point' step)."""
 RAMPS = (2.0, 1.0)
 """Coverage ramp widths of the fit's stages, in sub-pixel footprints."""
 
@@ -146,23 +155,93 @@ class _Problem:
         self.amp_ok = np.isfinite(obs.amplitude)
         self.ramp = side_mm
         self.evaluations = 0
+        self._last: tuple[np.ndarray, np.ndarray] | None = None  # (x, residuals)
+        self._near: list[np.ndarray] = []  # per vertex: the pixels its edges reach
 
     def unpack(self, x: np.ndarray) -> tuple[np.ndarray, SceneParameters]:
         """(vertices (N, 2) mm: each moved along its normal by x[i], scene)."""
         v = self.v0 + x[: self.n, None] * self.normals
         return v, SceneParameters(*x[self.n :])
 
-    def residuals(self, x: np.ndarray) -> np.ndarray:
+    def _pixel_residuals(self, x: np.ndarray, pixels: np.ndarray | None = None):
+        """(depth, amplitude) residuals of `pixels` (indices; all when None), NaN where the
+        observation has none, and the pixels' `render_parts`."""
         v, scene = self.unpack(x)
         self.evaluations += 1
-        depth, amp = render(self.rays, v, scene, ramp_mm=self.ramp)
+        rays = self.rays if pixels is None else self.rays.subset(pixels)
+        parts = render_parts(rays, v, scene.height_mm, ramp_mm=self.ramp)
+        depth, amp = compose(parts, scene, rays.norm.shape[1])
         o = self.obs
-        rz = (depth - o.depth_mm)[self.depth_ok] / o.depth_sigma_mm[self.depth_ok]
-        ra = (amp - o.amplitude)[self.amp_ok] / o.amplitude_sigma[self.amp_ok]
-        return np.concatenate([rz, ra, x[: self.n] / PRIOR_MM])
+        sel = slice(None) if pixels is None else pixels
+        rz = (depth - o.depth_mm[sel]) / o.depth_sigma_mm[sel]
+        return rz, (amp - o.amplitude[sel]) / o.amplitude_sigma[sel], parts
 
-    def sparsity(self, v: np.ndarray, height_mm: float) -> lil_matrix:
-        """Which residuals each parameter moves: a vertex, the pixels near its two edges."""
+    def residuals(self, x: np.ndarray) -> np.ndarray:
+        rz, ra, parts = self._pixel_residuals(x)
+        out = np.concatenate([rz[self.depth_ok], ra[self.amp_ok], x[: self.n] / PRIOR_MM])
+        self._last = (x.copy(), out, parts)
+        return out
+
+    def jacobian(self, x: np.ndarray) -> csr_matrix:
+        """Forward differences for each vertex, over the pixels its two edges reach, and for
+        the height; the range bias, the reflectivities and the prior exactly."""
+        if self._last is None or not np.array_equal(self._last[0], x):
+            self.residuals(x)
+        _, f0, parts = self._last
+        n_z, n_a = int(self.depth_ok.sum()), int(self.amp_ok.sum())
+        row_z = np.cumsum(self.depth_ok) - 1
+        row_a = n_z + np.cumsum(self.amp_ok) - 1
+        rows, cols, vals = [], [], []
+
+        def add(j: int, pixels: np.ndarray, dz: np.ndarray, da: np.ndarray) -> None:
+            """Column j: d(depth residual), d(amplitude residual) of `pixels`."""
+            for ok, d, row in ((self.depth_ok, dz, row_z), (self.amp_ok, da, row_a)):
+                keep = ok[pixels]
+                rows.append(row[pixels[keep]])
+                cols.append(np.full(int(keep.sum()), j))
+                vals.append(d[keep])
+
+        everything = np.arange(len(self.depth_ok))
+        for j in range(self.n + 1):  # the vertices, then the height
+            pixels = self._near[j] if j < self.n else everything
+            h = _STEP * max(1.0, abs(x[j]))
+            x1 = x.copy()
+            x1[j] += h
+            h = x1[j] - x[j]
+            rz, ra, _ = self._pixel_residuals(x1, None if j == self.n else pixels)
+            add(j, pixels, (rz - self._f_depth(f0, pixels, row_z)) / h,
+                (ra - self._f_amp(f0, pixels, row_a)) / h)  # fmt: skip
+        # range bias and reflectivities: depth = (ρp Wp + ρo Wo) / T + bias, T = ρp Ap + ρo Ao
+        o, (_, scene) = self.obs, self.unpack(x)
+        a_plate, a_object, w_plate, w_object = parts
+        total = np.maximum(scene.plate_reflectivity * a_plate
+                           + scene.object_reflectivity * a_object, 1e-12)  # fmt: skip
+        mean_depth = (scene.plate_reflectivity * w_plate
+                      + scene.object_reflectivity * w_object) / total  # fmt: skip
+        subrays = self.rays.norm.shape[1]
+        add(self.n + 1, everything, 1.0 / o.depth_sigma_mm, np.zeros(len(everything)))
+        for j, a, w in ((self.n + 2, a_plate, w_plate), (self.n + 3, a_object, w_object)):
+            add(j, everything, (w - a * mean_depth) / total / o.depth_sigma_mm,
+                a / subrays / o.amplitude_sigma)  # fmt: skip
+        prior = np.arange(self.n)
+        rows.append(n_z + n_a + prior)
+        cols.append(prior)
+        vals.append(np.full(self.n, 1.0 / PRIOR_MM))
+        return csr_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+            shape=(n_z + n_a + self.n, self.n + 4),
+        )
+
+    def _f_depth(self, f0: np.ndarray, pixels: np.ndarray, row_z: np.ndarray) -> np.ndarray:
+        """The base depth residuals of `pixels` (NaN where none)."""
+        return np.where(self.depth_ok[pixels], f0[np.maximum(row_z[pixels], 0)], np.nan)
+
+    def _f_amp(self, f0: np.ndarray, pixels: np.ndarray, row_a: np.ndarray) -> np.ndarray:
+        """The base amplitude residuals of `pixels` (NaN where none)."""
+        return np.where(self.amp_ok[pixels], f0[np.maximum(row_a[pixels], 0)], np.nan)
+
+    def reach(self, v: np.ndarray, height_mm: float) -> list[np.ndarray]:
+        """Per vertex, the pixels near its two edges (the only ones it moves)."""
         _, p_top = self.rays.plane_points(self.rays.plate_z_mm + height_mm)
         _, p_low = self.rays.plane_points(self.rays.plate_z_mm)
         reach = 2.0 * self.ramp + 1.5 * self.side
@@ -176,22 +255,17 @@ class _Problem:
             d = np.linalg.norm(w - t[..., None] * e, axis=-1)
             near |= d < reach
         touches = near | np.roll(near, 1, axis=1)  # vertex j: edges j − 1 and j
-        rows = np.concatenate([touches[self.depth_ok], touches[self.amp_ok]])
-        s = lil_matrix((len(rows) + self.n, self.n + 4), dtype=np.int8)
-        r, j = np.nonzero(rows)
-        s[r, j] = 1
-        s[: len(rows), self.n :] = 1
-        idx = np.arange(self.n)
-        s[len(rows) + idx, idx] = 1
-        return s
+        return [np.flatnonzero(touches[:, j]) for j in range(self.n)]
 
     def fit(self, x0: np.ndarray, ramp_mm: float, max_nfev: int):
         self.ramp = ramp_mm
         v, scene = self.unpack(x0)
+        self._near = self.reach(v, scene.height_mm)
+        self._last = None
         return least_squares(
             self.residuals,
             x0,
-            jac_sparsity=self.sparsity(v, scene.height_mm),
+            jac=self.jacobian,
             method="trf",
             x_scale="jac",
             max_nfev=max_nfev,
