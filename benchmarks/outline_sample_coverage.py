@@ -6,18 +6,17 @@ outline samples from perception's error bound (`sensing.outline_samples`), and m
 fraction of the true boundary inside the samples' central envelope at 50 / 90 / 95 %
 (`envelope_coverage`). Prints one line per noise level, the mean over objects.
 
-`--sensor student` replaces `capture simulate`'s noise by another sensor model: the noiseless
-capture's points each moved by Student-t errors (3 degrees of freedom; lateral scale 3.5 mm,
-depth 4 mm, times the noise level) and 5 % of the pixels dropped at random (times the level),
-so perception and its error bound meet a noise law they were not made for.
+`--sensor point` makes the captures with another sensor model
+(`point_sensor.simulate_point_capture`: point-sampled pixels, Student-t range errors that grow
+with the range, a range bias that grows with the incidence), so perception and its error bound
+meet data their own model did not make.
 
-    python benchmarks/outline_sample_coverage.py [--captures 1] [--samples 64] [--sensor student]
+    python benchmarks/outline_sample_coverage.py [--captures 1] [--samples 64] [--sensor point]
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 from pathlib import Path
 
@@ -32,25 +31,12 @@ from cagepipe.sensing.outline_samples import (
 )
 from cagepipe.sensing.perception import perceive
 from cagepipe.sensing.perception_options import PerceptionOptions
+from cagepipe.sensing.point_sensor import PointSensorNoise, simulate_point_capture
 from cagepipe.sensing.sr4000 import NoiseModel, simulate_capture
 
 LEVELS = (0.5, 0.9, 0.95)
 MPEG7_DIR = Path("../shared/data/mpeg7")
 """The workflow's default `shapes.mpeg7_dir`, relative to the checkout."""
-
-
-def student_capture(capture, noise: float, seed: int):
-    """The capture with each frame's points moved by Student-t errors and pixels dropped
-    (`--sensor student`, module docstring)."""
-    rng = np.random.default_rng(seed)
-    frames = []
-    for frame in capture.frames:
-        xyz = frame.xyz_mm.astype(np.float64)
-        scale = noise * np.array([3.5, 3.5, 4.0])  # optical frame: z is the range
-        xyz = xyz + rng.standard_t(3, xyz.shape) * scale
-        xyz[rng.random(xyz.shape[:2]) < 0.05 * noise] = np.nan
-        frames.append(dataclasses.replace(frame, xyz_mm=xyz.astype(np.float32)))
-    return dataclasses.replace(capture, frames=tuple(frames))
 
 
 def perceived_cases(noise: float, captures: int, frames: int, mpeg7_dir: Path, seed: int = 0,
@@ -62,11 +48,13 @@ def perceived_cases(noise: float, captures: int, frames: int, mpeg7_dir: Path, s
             pose = np.array([300 + rng.uniform(-10, 10), rng.uniform(-10, 10),
                              rng.uniform(0, 2 * np.pi)])  # fmt: skip
             s = int(rng.integers(2**31))
-            scale = noise if sensor == "sr4000" else 0.0
-            cap = simulate_capture(obj.polygon, pose, height_mm=obj.height_mm, seed=s,
-                                   n_frames=frames, noise=NoiseModel(scale=scale))  # fmt: skip
-            if sensor == "student":
-                cap = student_capture(cap, noise, s)
+            if sensor == "point":
+                cap = simulate_point_capture(obj.polygon, pose, height_mm=obj.height_mm, seed=s,
+                                             n_frames=frames,
+                                             noise=PointSensorNoise(scale=noise))  # fmt: skip
+            else:
+                cap = simulate_capture(obj.polygon, pose, height_mm=obj.height_mm, seed=s,
+                                       n_frames=frames, noise=NoiseModel(scale=noise))  # fmt: skip
             try:
                 seen = perceive(cap, options=PerceptionOptions(seed=s))
             except CaptureError:
@@ -84,7 +72,7 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=64)
     ap.add_argument("--frames", type=int, default=20)
     ap.add_argument("--mpeg7-dir", type=Path, default=MPEG7_DIR)
-    ap.add_argument("--sensor", choices=("sr4000", "student"), default="sr4000")
+    ap.add_argument("--sensor", choices=("sr4000", "point"), default="sr4000")
     ap.add_argument("--noise", type=float, nargs="+", default=[0.0, 1.0, 2.0])
     ap.add_argument("--scale", type=float, default=SamplerSettings.scale)
     ap.add_argument("--outward", type=float, default=SamplerSettings.outward)

@@ -1,7 +1,7 @@
 """Perception at the sensor's limit (issue 22): the refined outline against the top view's, on
 20-frame captures of the robustness objects at 0×, 1× and 2× SR4000 noise.
 
-    python benchmarks/perception_refinement.py [--captures 2] [--levels 0 1 2]
+    python benchmarks/perception_refinement.py [--captures 2] [--first-capture 0] [--levels 0 1 2]
         [--mpeg7-dir ../shared/data/mpeg7] [--objects demo-box random_a-0000 ...] [--tsv F]
         [--sensor sr4000|point]
 
@@ -52,10 +52,11 @@ from cagepipe.sensing.sr4000 import NoiseModel, simulate_capture
 REPO = Path(__file__).resolve().parents[1]
 
 
-def _captures(obj, section: dict, n: int):
-    """(c, pose, seed) of the trials' captures of `obj` (as `robustness.trials.run_object`)."""
+def _captures(obj, section: dict, n: int, first: int = 0):
+    """(c, pose, seed) of the trials' captures c = first .. first + n − 1 of `obj` (as
+    `robustness.trials.run_object` draws them; c ≥ `robustness.captures` are held out)."""
     base = zlib.crc32(obj.id.encode())
-    for c in range(n):
+    for c in range(first, first + n):
         draw = np.random.default_rng([section["seed"], base, c])
         jitter = section["pose_jitter_mm"]
         pose = np.array(
@@ -121,6 +122,12 @@ def _summary(rows: pd.DataFrame) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--captures", type=int, default=None, help="per object (config's)")
+    parser.add_argument(
+        "--first-capture",
+        type=int,
+        default=0,
+        help="first capture index (2 and up: seeds the trials do not use)",
+    )
     parser.add_argument("--levels", type=float, nargs="+", default=None)
     parser.add_argument("--mpeg7-dir", type=Path, default=REPO / "../shared/data/mpeg7")
     parser.add_argument("--objects", nargs="*", default=None, help="object ids (default all)")
@@ -141,7 +148,9 @@ def main() -> None:
     levels = args.levels if args.levels is not None else section["noise_levels"]
     rows = []
     for obj in objects:
-        for c, pose, seed in _captures(obj, section, args.captures or section["captures"]):
+        for c, pose, seed in _captures(
+            obj, section, args.captures or section["captures"], args.first_capture
+        ):
             for level in levels:
                 if args.sensor == "point":
                     capture = _point_capture(obj, pose, seed, level, section["frames"])
