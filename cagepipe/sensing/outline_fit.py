@@ -11,9 +11,10 @@ frames' mean depth and amplitude of the pixels near the outline.
    from the outline is inserted while it lies more than `INSERT_MM` away (thin parts the
    data show are kept).
 3. Least squares (scipy `least_squares`, trust region; the Jacobian by forward differences,
-   each vertex rendered over only the pixels its two edges reach, the range bias and the prior
-   exactly), from wide to narrow coverage ramps; then every vertex the fit places
-   within two standard errors of its neighbours' chord is removed and the fit repeated.
+   each vertex rendered over only the pixels its two edges reach; the range bias, the
+   reflectivities and the prior exactly), from wide to narrow coverage ramps; then every
+   vertex the fit places within two standard errors of its neighbours' chord is removed and
+   the fit repeated.
 4. The covariance of the parameters is s² (JᵀJ)⁻¹ (s² the reduced χ²); its 2 × 2 blocks are
    the vertices' covariances (mm², base frame).
 """
@@ -84,7 +85,7 @@ class RefinedOutline:
     n_pixels : int
         Pixels in the fit.
     n_evaluations : int
-        Forward-model evaluations.
+        Forward-model evaluations (of all pixels, or in the Jacobian of those one vertex reaches).
     """
 
     vertices_mm: np.ndarray
