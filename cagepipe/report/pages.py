@@ -323,10 +323,27 @@ def _study(results: Path) -> list[str]:
     ]
 
 
+def run_extent(folder: Path) -> list[str]:
+    """A line naming a partial run: fewer objects in `rates.csv` than in `objects.json`."""
+    listed = folder / "objects.json"
+    if not listed.is_file():
+        return []
+    planned = len(read_objects(listed))
+    ran = int(_read_csv(folder / "rates.csv")["objects"].max())
+    if ran >= planned:
+        return []
+    return [
+        f"**Partial run:** these tables rest on {ran} of the {planned} objects of "
+        "`objects.json` (the run was stopped before every object's trials were made).",
+        "",
+    ]
+
+
 def _robustness(experiment: str) -> Callable[[Path], list[str]]:
     def body(results: Path) -> list[str]:
         folder = results / experiment
         return [
+            *run_extent(folder),
             "## Claims",
             "",
             *claims_section(folder / "claims.csv"),
