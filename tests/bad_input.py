@@ -10,8 +10,10 @@ from __future__ import annotations
 import json
 import os
 import re
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 from unittest import mock
 
@@ -172,3 +174,20 @@ def start(argv: list[str]) -> subprocess.Popen:
     cmd = [sys.executable, "-m", "cagepipe", *argv]
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=env)  # fmt: skip
+
+
+def running(proc: subprocess.Popen, timeout_s: float = 120.0) -> None:
+    """Wait until `proc` (from `start`) runs cagepipe's own code: it then catches SIGTERM,
+    which the bare interpreter does not (Linux: /proc/PID/status, SigCgt). A signal sent
+    before, while Python itself starts, gets Python's own handling, outside cagepipe's reach."""
+    status = Path(f"/proc/{proc.pid}/status")
+    deadline = time.monotonic() + timeout_s
+    while proc.poll() is None and time.monotonic() < deadline:
+        try:
+            caught = next(line for line in status.read_text().splitlines()
+                          if line.startswith("SigCgt:"))  # fmt: skip
+        except (OSError, StopIteration):
+            return
+        if int(caught.split()[1], 16) >> (signal.SIGTERM - 1) & 1:
+            return
+        time.sleep(0.005)

@@ -10,9 +10,6 @@ processes.
 from __future__ import annotations
 
 import json
-import random
-import signal
-import time
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +22,7 @@ from cagepipe.cli import cage as cage_cli
 from cagepipe.cli import main
 from cagepipe.errors import InputFileError
 from cagepipe.geometry.rigid import QUATERNION_NORM_TOLERANCE, quaternion_rotation
-from tests.bad_input import HYPOTHESIS, PLAN, SQUARE, listing, old_outputs, refused, start
+from tests.bad_input import HYPOTHESIS, PLAN, SQUARE, old_outputs, refused
 
 FEW = settings(HYPOTHESIS, max_examples=6)
 
@@ -271,73 +268,3 @@ def test_a_batch_line_over_the_limit_is_one_error_record_and_the_batch_goes_on(
     assert [r.get("id") for r in records[:-1]] == ["a", "line 2", "b"]
     assert f"line of {len(long_line) + 1} bytes is longer than the limit" in records[1]["error"]
     assert records[-1] == {"summary": {"lines": 3, "ok": 2, "errors": 1}}
-
-
-@pytest.mark.parametrize(
-    ("signal_exc", "status", "line"),
-    [
-        (KeyboardInterrupt, 130, "cagepipe cage: interrupted (SIGINT)"),
-        (None, 143, "cagepipe cage: terminated (SIGTERM)"),
-    ],
-)
-def test_a_signal_inside_a_compiled_kernel_ends_the_verb_as_in_python(
-    signal_exc, status, line, tmp_path, capsys, monkeypatch
-):
-    """A kernel that returns with the signal handler's exception set raises SystemError from
-    it (CPython's "returned a result with an exception set"): the signal's exit, one line."""
-    from cagepipe.cli import Terminated
-
-    cause = (signal_exc or Terminated)()
-
-    def kernel(*_args, **_kwargs):
-        raise SystemError("<built-in function> returned a result with an exception set") from cause
-
-    monkeypatch.setattr(cage_cli, "cage_test", kernel)
-    path = tmp_path / "batch.jsonl"
-    path.write_text(json.dumps({"id": "a", **SQUARE}) + "\n")
-    capsys.readouterr()
-    code = main(["cage", "--polygons", str(path), "--formation", "60,50", "--grid", "40,40,16"])
-    err = capsys.readouterr().err
-    assert code == status
-    assert err.strip().splitlines() == [line]
-
-
-def _batch(path: Path, n: int) -> Path:
-    angles = np.linspace(0, 2 * np.pi, 24, endpoint=False)
-    with open(path, "w") as f:
-        for k in range(n):
-            r = 15 + k % 10
-            ring = [[r * np.cos(a), 0.7 * r * np.sin(a)] for a in angles]
-            f.write(json.dumps({"id": k, "vertices": ring}) + "\n")
-    return path
-
-
-@pytest.mark.parametrize(
-    ("seed", "signum", "verb"),
-    [(1, signal.SIGINT, "cage"), (2, signal.SIGTERM, "cage"), (3, signal.SIGINT, "replay")],
-)
-def test_a_signal_at_a_random_moment_of_a_kernel_run_ends_cleanly(seed, signum, verb, tmp_path):
-    out = old_outputs(tmp_path / "out")
-    before = listing(out)
-    if verb == "cage":
-        argv = ["cage", "--polygons", str(_batch(tmp_path / "b.jsonl", 400)), "--formation",
-                "60,50", "--grid", "100,100,72", "--certify"]  # fmt: skip
-    else:  # MuJoCo: squeeze, lift and hold
-        argv = ["replay", "--plan", str(PLAN), "--driver", "mujoco", "--out", str(out)]
-    proc = start(argv)
-    late = 4.0 if verb == "cage" else 7.0  # a replay imports MuJoCo and builds its scene
-    time.sleep(random.Random(seed).uniform(1.0, late))  # imports, compiled kernels, the run
-    proc.send_signal(signum)
-    stdout, err = proc.communicate(timeout=120)
-    assert "Traceback" not in err, err
-    if proc.returncode == -signum:  # before Python ran a line of cagepipe
-        assert err == ""
-    elif proc.returncode == 128 + signum:
-        word = "interrupted (SIGINT)" if signum == signal.SIGINT else "terminated (SIGTERM)"
-        assert err.strip().splitlines() == [f"cagepipe {verb}: {word}"]
-        assert listing(out) == before  # no partial output, no .part
-        if verb == "cage":  # whole records, and no summary: an incomplete batch
-            records = [json.loads(line) for line in stdout.splitlines()]
-            assert all("caged" in r and "summary" not in r for r in records)
-    else:  # finished first: a complete answer
-        assert proc.returncode == 0, err
