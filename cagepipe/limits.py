@@ -76,3 +76,16 @@ def check_grid_memory(nx: int, ny: int, ntheta: int, *, copies: int = 1) -> None
 
 MAP_BYTES_PER_BOX = 2
 """Bytes per box and width a hand's C-space maps keep (cropped obstacle mask, writing it)."""
+
+CAPTURE_BYTES_PER_BYTE = 2
+"""Peak bytes per uncompressed byte of a capture, which is read whole (its decoded messages,
+then its frames; measured 1.6 for 60 SR4000 frames)."""
+
+
+def check_capture_memory(path: object, stored_bytes: int) -> None:
+    """Refuse a capture whose uncompressed content (`stored_bytes`) would not fit the budget."""
+    check_memory(
+        f"{path}: capture of {stored_bytes / _MIB:.4g} MiB uncompressed",
+        stored_bytes * CAPTURE_BYTES_PER_BYTE,
+        fix="record fewer frames or split the capture",
+    )

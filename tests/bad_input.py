@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 from unittest import mock
 
+import mcap.writer
 import numpy as np
 import pyarrow.parquet as pq
 from hypothesis import HealthCheck, settings
@@ -93,7 +94,8 @@ def make_inputs(d: Path) -> Path:
 
 def _round_two_inputs(d: Path, plan: dict, formations: dict, form: dict, obj: dict) -> None:
     """Inputs of the second round: empty and duplicated lists, non-rigid frames, bad
-    quaternions, a YAML error, a polygon over the vertex limit, maps to conflict with."""
+    quaternions, a YAML error, a polygon over the vertex limit, a capture over the memory
+    budget, maps to conflict with."""
     for name, frame in {
         "scaled": np.diag([2.0, 2.0, 2.0, 1.0]),
         "sheared": np.array([[1, 0.3, 0, 250], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]]),
@@ -131,6 +133,12 @@ def _round_two_inputs(d: Path, plan: dict, formations: dict, form: dict, obj: di
     ):
         capture_writer.write_capture(
             d / "zero_tf.mcap", sr4000.simulate_capture(square, n_frames=1)
+        )
+    whole = mcap.writer.ChunkIndex
+    claimed = {"side_effect": lambda **kw: whole(**{**kw, "uncompressed_size": 2**50})}
+    with mock.patch.object(mcap.writer, "ChunkIndex", **claimed):  # a 1 PiB capture, as indexed
+        capture_writer.write_capture(
+            d / "huge_capture.mcap", sr4000.simulate_capture(square, n_frames=1)
         )
     grid = ["--grid", "40,40,16", "--width-step", "10"]
     argv = ["cspace", "--polygon", str(d / "square.json"), "--out", str(d / "maps.npz"), *grid]

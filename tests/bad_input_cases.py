@@ -466,6 +466,14 @@ CASES = {
         "capture simulate --polygon {i}/many_vertices.json --out {o}/c.mcap",
         "200000 vertices",
     ),
+    "perceive-capture-memory": (
+        "perceive --capture {i}/huge_capture.mcap --out {o}/p.json",
+        r"huge_capture\.mcap: capture of 1\.074e\+09 MiB uncompressed needs about 2\.05e\+03 TiB",
+    ),
+    "replay-truth-capture-memory": (
+        "replay --plan {plan} --driver mujoco --truth {i}/huge_capture.mcap --out {o}",
+        r"huge_capture\.mcap: capture of 1\.074e\+09 MiB uncompressed needs about",
+    ),
     "capture-frames-memory": (
         "capture simulate --polygon {i}/square.json --out {o}/c.mcap --frames 100000000",
         "100000000 frames needs about",

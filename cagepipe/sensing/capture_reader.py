@@ -19,8 +19,9 @@ from mcap_ros1.decoder import DecoderFactory as Ros1DecoderFactory
 from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
 from zstandard import ZstdError
 
-from cagepipe.errors import CaptureError, InputFileError
+from cagepipe.errors import CagepipeError, CaptureError, InputFileError
 from cagepipe.geometry.rigid import quaternion_rotation
+from cagepipe.limits import check_capture_memory
 from cagepipe.sensing import rosbag1
 from cagepipe.sensing.calibration_file import read_calibration
 from cagepipe.sensing.capture_messages import (
@@ -181,8 +182,13 @@ def read_capture(
     camera info's (the SR4000 default when absent). With `cloud_topic_required` (a topic the
     user named), a capture without that point-cloud topic is refused, not read from images.
 
+    The capture is read whole, so its uncompressed content (the MCAP chunk indexes' sizes, a
+    bag's size on disk) times `limits.CAPTURE_BYTES_PER_BYTE` must fit the memory budget.
+
     Raises
     ------
+    ResourceLimitError
+        A capture over the memory budget, refused before a message is decoded.
     CaptureError
         Truncated or corrupt file, neither a point-cloud topic nor a distance image (the
         message lists the topics that exist), a cloud layout without float32 x, y, z, an
@@ -194,6 +200,8 @@ def read_capture(
     images[topics.confidence] = "confidence"
     wanted = [topics.pointcloud, topics.camera_info, topics.tf, *images]
     if path.suffix == ".bag":
+        if path.is_file():  # a bag's chunks are mostly stored uncompressed: its size on disk
+            check_capture_memory(path, path.stat().st_size)
         available, records = rosbag1.read_bag(path, wanted)
         metadata: dict[str, dict[str, str]] = {}
     else:
@@ -272,6 +280,9 @@ def _read_mcap(path: Path, topics: list[str]):
                     f"{path}: MCAP file has no summary section (unfinished "
                     "recording?); re-index it with `mcap recover`"
                 )
+            chunks = summary.chunk_indexes
+            stored = sum(c.uncompressed_size for c in chunks) if chunks else path.stat().st_size
+            check_capture_memory(path, stored)  # before a message is decoded
             available = {
                 c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()
             }
@@ -297,7 +308,7 @@ def _read_mcap(path: Path, topics: list[str]):
         ) from None
     except OSError as exc:
         raise InputFileError(f"{path}: cannot read ({exc.strerror})") from None
-    except CaptureError:
+    except CagepipeError:
         raise
     except Exception as exc:  # the decoders' own errors: a schema or message that does not parse
         raise CaptureError(

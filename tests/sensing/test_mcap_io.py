@@ -12,7 +12,7 @@ from rosbags.rosbag2 import Reader as BagReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from cagepipe.errors import CaptureError, InputFileError
+from cagepipe.errors import CaptureError, InputFileError, ResourceLimitError
 from cagepipe.sensing import rosbag1
 from cagepipe.sensing.calibration_file import calibration_yaml
 from cagepipe.sensing.capture_messages import Topics
@@ -245,6 +245,23 @@ def test_truncated_or_corrupt_file_is_one_clear_error(tmp_path, capture):
         read_capture(tmp_path / "junk.mcap")
     with pytest.raises(InputFileError, match="no such capture"):
         read_capture(tmp_path / "missing.mcap")
+
+
+@pytest.mark.parametrize("suffix", [".mcap", ".bag"])
+def test_a_capture_over_the_memory_budget_is_refused_with_its_size(
+    tmp_path, capture, suffix, monkeypatch
+):
+    path = tmp_path / f"c{suffix}"
+    write_capture(path, capture)
+    monkeypatch.setenv("CAGEPIPE_MEMORY_MB", "1")  # two frames are about 1.4 MiB uncompressed
+    with pytest.raises(
+        ResourceLimitError,
+        match=rf"c\{suffix}: capture of 1\.\d+ MiB uncompressed needs about 2\.\d+ MiB, more "
+        r"than the memory budget of 1 MiB \(CAGEPIPE_MEMORY_MB\); record fewer frames",
+    ):
+        read_capture(path)
+    monkeypatch.setenv("CAGEPIPE_MEMORY_MB", "4")
+    assert len(read_capture(path).frames) == 2
 
 
 def test_cloud_without_float32_xyz_is_refused(tmp_path):
