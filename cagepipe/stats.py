@@ -15,6 +15,11 @@ from scipy.stats import binomtest
 Z_95 = 1.959963984540054
 """Standard normal quantile of a two-sided 95 % interval."""
 
+N_BOOT_MAX = 100_000
+"""Most bootstrap resamples an interval takes: at 10⁵ the Monte Carlo error of a 95 % bound is
+a small fraction of its width, and the resample index (n_boot × objects int64) stays in MiB;
+10⁹ would need hundreds of GiB."""
+
 
 def wilson(k: np.ndarray, n: np.ndarray, z: float = Z_95) -> tuple[np.ndarray, np.ndarray]:
     """Wilson score interval (low, high) of k successes in n trials; (0, 1) where n = 0."""

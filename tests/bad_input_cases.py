@@ -478,4 +478,64 @@ CASES = {
         "capture simulate --polygon {i}/square.json --out {o}/c.mcap --frames 100000000",
         "100000000 frames needs about",
     ),
+    # --- round two: upper bounds on counts and durations that would hang or exhaust memory ---
+    "robustness-captures-huge": (
+        "robustness run --objects {i}/objects_x.json --object o --captures 5000 "
+        "--out {o}/t.parquet",
+        r"robustness\.captures = 5000 is out of range; valid: 1\.\.1000",
+    ),
+    "robustness-frames-huge": (
+        "robustness run --objects {i}/objects_x.json --object o --frames 100000 "
+        "--out {o}/t.parquet",
+        r"robustness\.frames = 100000 is out of range; valid: 1\.\.1000",
+    ),
+    "robustness-chance-samples-huge": (
+        "robustness run --objects {i}/objects_x.json --object o --out {o}/t.parquet "
+        '--options {{"robustness":{{"chance_samples":1000000}}}}',
+        r"robustness\.chance_samples = 1000000 is out of range; valid: 1\.\.10000",
+    ),
+    "robustness-chance-confirm-huge": (
+        "robustness run --objects {i}/objects_x.json --object o --out {o}/t.parquet "
+        '--options {{"robustness":{{"chance_confirm":1000000000}}}}',
+        r"robustness\.chance_confirm = 1000000000 is out of range; valid: 1\.\.10000",
+    ),
+    "robustness-n-boot-huge": (
+        "robustness run --objects {i}/objects_x.json --object o --out {o}/t.parquet "
+        '--options {{"robustness":{{"n_boot":1000000000}}}}',
+        r"robustness\.n_boot = 1000000000 is out of range; valid: 100\.\.100000",
+    ),
+    "robustness-summarise-n-boot-huge": (
+        "robustness summarise --trials {i}/set.parquet --out-dir {o} --n-boot 1000000000",
+        r"--n-boot: 1000000000 is out of range; valid: an integer 100\.\.100000",
+    ),
+    "robustness-objects-random-per-group-huge": (
+        "robustness objects --random-per-group 1000000000 --out {o}/o.json",
+        r"robustness\.random_per_group = 1000000000 is out of range; valid: 0\.\.1000",
+    ),
+    "robustness-objects-mpeg7-huge": (
+        "robustness objects --mpeg7 5000 --out {o}/o.json",
+        r"robustness\.mpeg7_shapes = 5000 is out of range; valid: 0\.\.1400",
+    ),
+    "plan-chance-samples-huge": (
+        'plan --polygon {i}/square.json --out {o}/p.json --options {{"plan":{{"chance_samples":'
+        "10000000}}}}",
+        r"plan\.chance_samples = 10000000 is out of range; valid: 1\.\.10000",
+    ),
+    "replay-physics-hold-huge": (
+        "replay --plan {plan} --driver mujoco --out {o} --physics hold_s=1e9",
+        r"replay\.physics: hold_s = 1e\+09 is out of range; valid: > 0 and <= 60 s",
+    ),
+    "replay-physics-timestep-tiny": (
+        "replay --plan {plan} --driver mujoco --out {o} "
+        "--physics timestep_s=1e-9,solref_time_s=1e-8",
+        r"timestep_s = 1e-09 is .* steps, more than the limit of 1000000",
+    ),
+    "replay-velocity-scale-tiny": (
+        "replay --plan {plan} --driver sim --out {o} --velocity-scale 1e-9",
+        r"replay\.velocity_scale = 1e-09 is out of range; valid: 0\.01\.\.1",
+    ),
+    "replay-acceleration-tiny": (
+        "replay --plan {plan} --driver sim --out {o} --acceleration 1e-9",
+        r"replay\.acceleration_rad_s2 = 1e-09 is out of range; valid: >= 0\.01 rad/s²",
+    ),
 }

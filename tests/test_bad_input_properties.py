@@ -10,6 +10,7 @@ processes.
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +31,12 @@ NON_FINITE = st.sampled_from(["nan", "inf", "-inf"])
 NEGATIVE = st.floats(max_value=-1e-6, min_value=-1e300).map(repr)
 HUGE_INT = st.integers(min_value=2**32, max_value=10**400).map(str)
 NOT_INTEGRAL = st.floats(0.1, 1e6).filter(lambda v: v != int(v)).map(repr)
+ZERO = st.sampled_from(["0", "0.0", "-0"])
+
+
+def huge(least: float) -> st.SearchStrategy[str]:
+    """Numbers above `least` (an upper bound) up to 1e300."""
+    return st.floats(least * 1.001 + 1, 1e300).map(repr)
 
 
 @pytest.fixture()
@@ -52,7 +59,7 @@ _NUMBERS = {
     "cage-finger-radius": (
         "cage --polygon {i}/square.json --formation 60,50",
         "--finger-radius",
-        st.one_of(NON_FINITE, NEGATIVE),
+        st.one_of(NON_FINITE, NEGATIVE, huge(1e6)),
     ),
     "capture-seed": (
         "capture simulate --polygon {i}/square.json --out {o}/c.mcap",
@@ -64,6 +71,16 @@ _NUMBERS = {
         "--camera-height",
         st.one_of(NON_FINITE, NEGATIVE, st.just("0")),
     ),
+    "perceive-max-diameter": (
+        "perceive --capture {i}/capture.mcap --out {o}/p.json",
+        "--max-diameter",
+        st.one_of(NON_FINITE, NEGATIVE, ZERO),
+    ),
+    "perceive-seed": (
+        "perceive --capture {i}/capture.mcap --out {o}/p.json",
+        "--options",
+        HUGE_INT.map(lambda n: f'{{"capture":{{"seed":{n}}}}}'),
+    ),
     "perceive-target": (
         "perceive --capture {i}/capture.mcap --out {o}/p.json",
         "--target",
@@ -74,10 +91,25 @@ _NUMBERS = {
         "--extent",
         st.one_of(NON_FINITE, NEGATIVE, st.just("0")),
     ),
+    "cspace-grid": (
+        "cspace --polygon {i}/square.json --out {o}/m.npz",
+        "--grid",
+        st.one_of(HUGE_INT, st.integers(max_value=3).map(str)).map(lambda n: f"{n},40,16"),
+    ),
     "plan-nb": (
         "plan --polygon {i}/square.json --out {o}/p.json",
         "--nb",
         st.one_of(st.integers(max_value=-1).map(str), NOT_INTEGRAL),
+    ),
+    "plan-width-step": (
+        "plan --polygon {i}/square.json --out {o}/p.json",
+        "--width-step",
+        st.one_of(NON_FINITE, NEGATIVE, ZERO),
+    ),
+    "plan-chance-samples": (
+        "plan --polygon {i}/square.json --out {o}/p.json",
+        "--options",
+        st.integers(10_001, 10**30).map(lambda n: f'{{"plan":{{"chance_samples":{n}}}}}'),
     ),
     "replay-velocity-scale": (
         "replay --plan {plan} --driver sim --out {o}",
@@ -89,15 +121,35 @@ _NUMBERS = {
         "--seed",
         st.one_of(HUGE_INT, st.integers(max_value=-1).map(str)),
     ),
+    "shapes-diameter": (
+        "shapes random --group a --n 3 --out {o}/s.parquet",
+        "--diameter",
+        st.one_of(NON_FINITE, NEGATIVE, ZERO),
+    ),
     "study-shard-size": (
         "study run --shapes {i}/set.parquet --formations {i}/formations.json --out {o}/s.parquet",
         "--shard-size",
         st.one_of(st.integers(max_value=0).map(str), HUGE_INT, NOT_INTEGRAL),
     ),
+    "study-widths": (
+        "study formations --out {o}/f.json",
+        "--widths",
+        st.one_of(NON_FINITE, NEGATIVE, ZERO).map(lambda v: f"16,{v}"),
+    ),
     "robustness-captures": (
         "robustness run --objects {i}/objects_x.json --object o --out {o}/t.parquet",
         "--captures",
-        st.one_of(st.integers(max_value=0).map(str), NOT_INTEGRAL),
+        st.one_of(st.integers(max_value=0).map(str), NOT_INTEGRAL, st.integers(1001).map(str)),
+    ),
+    "robustness-pose-jitter": (
+        "robustness run --objects {i}/objects_x.json --object o --out {o}/t.parquet",
+        "--pose-jitter",
+        st.one_of(NON_FINITE, NEGATIVE),
+    ),
+    "robustness-n-boot": (
+        "robustness summarise --trials {i}/set.parquet --out-dir {o}",
+        "--n-boot",
+        st.one_of(st.integers(max_value=99), st.integers(100_001)).map(str),
     ),
 }
 
@@ -110,11 +162,16 @@ def test_a_bad_number_is_one_error_naming_its_flag_or_field(case, data, inputs, 
     value = data.draw(values)
     argv = [*args.format(i=inputs, o=out, plan=PLAN).split(), f"{flag}={value}"]
     line = refused(argv, out, capsys)
+    if flag == "--options":  # names the field of the section
+        section, field = re.match(r'{"(\w+)":{"(\w+)"', value).groups()
+        assert f"{section}.{field}" in line, line
+        return
     field = _FIELDS.get(flag, flag.removeprefix("--").replace("-", "_"))
     assert flag in line or field in line, line
 
 
-_FIELDS = {"--nb": "n_b_boxes", "--extent": "extent_mm", "--target": "target"}
+_FIELDS = {"--nb": "n_b_boxes", "--extent": "extent_mm", "--target": "target",
+           "--grid": "grid", "--pose-jitter": "pose_jitter_mm"}  # fmt: skip
 """Flags whose options field is named otherwise (the error names the field)."""
 
 
@@ -141,15 +198,48 @@ def test_any_cage_numbers_end_in_a_verdict_or_one_error(w, radius, extent, out, 
         assert code == 2 and len(captured.err.strip().splitlines()) == 1, captured.err
 
 
+# (arguments, list flag, the field the error names): lists that must be non-empty and distinct
+_LISTS = {
+    "study-widths": ("study formations --out {o}/f.json", "--widths", r"study\.widths_mm"),
+    "study-heights": ("study formations --out {o}/f.json", "--heights", r"study\.heights_mm"),
+    "robustness-noise-levels": (
+        "robustness run --objects {i}/objects_x.json --object o --out {o}/t.parquet",
+        "--noise-levels",
+        r"robustness\.noise_levels",
+    ),
+    "robustness-pose-errors": (
+        "robustness run --objects {i}/objects_x.json --object o --out {o}/t.parquet",
+        "--pose-errors",
+        r"robustness\.pose_errors_mm",
+    ),
+}
+
+
 @FEW
 @given(
-    widths=st.lists(st.integers(1, 80), min_size=1, max_size=5).flatmap(
-        lambda ws: st.permutations([*ws, ws[0]])
+    values=st.lists(st.integers(1, 80), min_size=1, max_size=5).flatmap(
+        lambda vs: st.permutations([*vs, vs[0]])
     )
 )
-def test_a_repeated_study_width_is_refused(widths, out, capsys):
-    argv = ["study", "formations", "--widths", ",".join(map(str, widths)), "--out", f"{out}/f.json"]
-    refused(argv, out, capsys, r"study\.widths_mm = .* repeats")
+@pytest.mark.parametrize("case", sorted(_LISTS))
+def test_a_repeated_list_value_is_refused(case, values, inputs, out, capsys):
+    args, flag, field = _LISTS[case]
+    argv = [*args.format(i=inputs, o=out).split(), flag, ",".join(map(str, values))]
+    refused(argv, out, capsys, f"{field} = .* repeats")
+
+
+@FEW
+@given(commas=st.integers(1, 4).map(lambda n: "," * n))
+@pytest.mark.parametrize("case", [*sorted(_LISTS), "robustness-demo"])
+def test_an_empty_list_is_refused(case, commas, inputs, out, capsys):
+    if case == "robustness-demo":  # and no other objects: an empty object set
+        argv = ["robustness", "objects", "--demo", commas, "--random-per-group", "0", "--mpeg7",
+                "0", "--out", f"{out}/o.json"]  # fmt: skip
+        refused(argv, out, capsys, "no objects")
+        return
+    args, flag, field = _LISTS[case]
+    argv = [*args.format(i=inputs, o=out).split(), flag, commas]
+    refused(argv, out, capsys, field)
 
 
 @FEW
@@ -252,6 +342,49 @@ def test_a_topic_the_capture_lacks_is_refused(topic, inputs, out, capsys):
     if topic in ("/swissranger/pointcloud2_raw",):
         return
     refused(argv, out, capsys, f"--topic {topic} is not in the capture; its topics: ")
+
+
+@FEW
+@given(
+    q=st.lists(st.floats(-1, 1), min_size=4, max_size=4).filter(lambda q: np.linalg.norm(q) > 0.1),
+    norm=st.one_of(st.just(0.0), st.floats(0.0, 0.99), st.floats(1.01, 1e6)),
+)
+def test_a_calibration_whose_rotation_is_no_unit_quaternion_is_refused_by_perceive(
+    q, norm, inputs, out, capsys, tmp_path
+):
+    rotation = (np.asarray(q) / np.linalg.norm(q) * norm).tolist()
+    calibration = {"parent_frame": "base_link", "child_frame": "swissranger",
+                   "translation_m": [0.2, 0.0, 0.8], "rotation_xyzw": rotation}  # fmt: skip
+    path = tmp_path / "calibration.yaml"
+    path.write_text(json.dumps(calibration))  # JSON is YAML
+    argv = ["perceive", "--capture", str(inputs / "capture.mcap"), "--calibration", str(path),
+            "--out", f"{out}/p.json"]  # fmt: skip
+    refused(argv, out, capsys, "rotation_xyzw of frame swissranger in base_link: .* has norm")
+
+
+@FEW
+@given(
+    table=st.tuples(st.floats(150, 350), st.floats(-150, 150), st.floats(-np.pi, np.pi)),
+    pose=st.tuples(st.floats(150, 350), st.floats(-150, 150), st.floats(-np.pi, np.pi)),
+)
+def test_a_placement_beside_a_plan_that_carries_its_table_frame_is_refused_by_replay(
+    table, pose, out, capsys, tmp_path
+):
+    x, y, theta = table
+    T = np.eye(4)
+    T[:2, :2] = [[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]]
+    T[:2, 3] = x, y
+    plan = tmp_path / "plan.json"
+    plan.write_text(
+        json.dumps(json.loads(PLAN.read_text()) | {"frames": {"T_base_table": T.tolist()}})
+    )
+    placed = tmp_path / "pose.json"
+    placed.write_text(
+        json.dumps({"pose": dict(zip(("x_mm", "y_mm", "theta_rad"), pose, strict=True))})
+    )
+    argv = ["replay", "--plan", str(plan), "--polygon", str(placed), "--driver", "sim", "--out",
+            str(out)]  # fmt: skip
+    refused(argv, out, capsys, r"--polygon .*pose\.json: redundant with .*frames\.T_base_table")
 
 
 def test_a_batch_line_over_the_limit_is_one_error_record_and_the_batch_goes_on(

@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass, field, fields, is_dataclass
 
 from cagepipe.arm.replay_settings import ReplaySettings
-from cagepipe.arm.trajectory import MotionLimits
+from cagepipe.arm.trajectory import ACCELERATION_MIN_RAD_S2, VELOCITY_SCALE_MIN, MotionLimits
 from cagepipe.errors import CagepipeError, ConfigError
 from cagepipe.options import require
 from cagepipe.physics.pick import PhysicsSettings
@@ -52,7 +52,7 @@ class ReplayOptions:
     place, goal : PlanarPose
         Where a shape-set object is put on the plate; where it is put down.
     velocity_scale : float
-        Fraction (0, 1] of the joint velocity limits used.
+        Fraction [0.01, 1] of the joint velocity limits used.
     acceleration_rad_s2 : float
         Joint acceleration limit.
     control_rate_hz : float
@@ -79,9 +79,11 @@ class ReplayOptions:
         require(math.isfinite(rate) and rate > 0, "replay.control_rate_hz", rate, "> 0 Hz")
         require(isinstance(self.physics, dict), "replay.physics", self.physics, "a mapping")
         v = self.velocity_scale
-        require(0 < v <= 1, "replay.velocity_scale", v, "0 < velocity_scale <= 1")
+        least = VELOCITY_SCALE_MIN
+        require(least <= v <= 1, "replay.velocity_scale", v, f"{least:g}..1")
         a = self.acceleration_rad_s2
-        require(a > 0, "replay.acceleration_rad_s2", a, "> 0 rad/s²")
+        least = ACCELERATION_MIN_RAD_S2
+        require(a >= least, "replay.acceleration_rad_s2", a, f">= {least:g} rad/s²")
         try:
             PhysicsSettings.from_mapping(self.physics)
         except CagepipeError as exc:

@@ -27,6 +27,14 @@ HOME_RAD = (0.0, 1.4, -1.2, 1.7707963267948966, 0.0)
 _MAX_RETIMES = 8
 
 
+VELOCITY_SCALE_MIN = 0.01
+"""Slowest replay: 1 % of the joint velocity limits (a pick of minutes); slower, the samples
+of the trajectory (and of a physics replay) grow without bound."""
+
+ACCELERATION_MIN_RAD_S2 = 0.01
+"""Lowest joint acceleration limit (rad/s²), for the same reason."""
+
+
 @dataclass(frozen=True)
 class MotionLimits:
     """Speed and acceleration bounds of a replayed pick.
@@ -34,7 +42,7 @@ class MotionLimits:
     Attributes
     ----------
     velocity_scale : float
-        Fraction (0, 1] of each joint's velocity limit the trajectory may use.
+        Fraction [`VELOCITY_SCALE_MIN`, 1] of each joint's velocity limit the trajectory may use.
     acceleration_rad_s2 : float
         Joint acceleration limit.
     cartesian_speed_mm_s, cartesian_acceleration_mm_s2 : float
@@ -58,8 +66,15 @@ class MotionLimits:
     sample_s: float = 0.02
 
     def __post_init__(self) -> None:
-        if not 0 < self.velocity_scale <= 1:
-            raise KinematicsError(f"velocity scale must be in (0, 1], got {self.velocity_scale}")
+        if not VELOCITY_SCALE_MIN <= self.velocity_scale <= 1:
+            raise KinematicsError(
+                f"velocity scale must be in [{VELOCITY_SCALE_MIN:g}, 1], got {self.velocity_scale}"
+            )
+        if not self.acceleration_rad_s2 >= ACCELERATION_MIN_RAD_S2:
+            raise KinematicsError(
+                f"joint acceleration must be >= {ACCELERATION_MIN_RAD_S2:g} rad/s², got "
+                f"{self.acceleration_rad_s2}"
+            )
         for name in (
             "acceleration_rad_s2",
             "cartesian_speed_mm_s",

@@ -7,10 +7,11 @@ import json
 import time
 
 from cagepipe import robustness
-from cagepipe.cli.args import COUNT_MAX, add_options_argument, number, numbers, pair, seed
+from cagepipe.cli.args import add_options_argument, number, numbers, pair, seed
 from cagepipe.errors import ConfigError
 from cagepipe.options import from_section, section_from_json
 from cagepipe.shapes.shape import DIAMETER_MM
+from cagepipe.stats import N_BOOT_MAX
 
 
 def robustness_options(args: argparse.Namespace) -> robustness.RobustnessOptions:
@@ -251,7 +252,7 @@ def _add_robustness(sub: argparse._SubParsersAction) -> None:
     summ.add_argument("--out-dir", required=True, metavar="DIR")
     summ.add_argument(
         "--n-boot",
-        type=number(100, COUNT_MAX, integral=True),
+        type=number(100, N_BOOT_MAX, integral=True),
         default=2000,
         metavar="N",
         help="bootstrap resamples (2000)",

@@ -36,6 +36,11 @@ CERTIFIED = "certified cage"
 WIDE = "wide descent"
 
 
+CHANCE_SAMPLES_MAX = 10_000
+"""Most outline samples a chance estimate takes (ranking or confirming): 10⁴ put the Wilson
+interval within ±1 %; each sample is a caging test per candidate, so more would run for days."""
+
+
 @dataclass(frozen=True)
 class ChanceOptions:
     """Options of the chance planner.
@@ -65,11 +70,11 @@ class ChanceOptions:
     def __post_init__(self) -> None:
         if not 0 <= self.min_success <= 1:
             raise PlanError(f"plan.min_success must be in [0, 1], got {self.min_success}")
-        if self.samples < 1 or self.confirm_samples < 1 or self.n_orientations < 1:
-            raise PlanError(
-                f"plan.chance_samples, chance_confirm and orientations must be >= 1, got "
-                f"{self.samples}, {self.confirm_samples}, {self.n_orientations}"
-            )
+        for key, n in (("chance_samples", self.samples), ("chance_confirm", self.confirm_samples)):
+            if not 1 <= n <= CHANCE_SAMPLES_MAX:
+                raise PlanError(f"plan.{key} = {n} is out of range; valid: 1..{CHANCE_SAMPLES_MAX}")
+        if self.n_orientations < 1:
+            raise PlanError(f"wide descents' orientations must be >= 1, got {self.n_orientations}")
         if not self.opening_step_mm > 0:
             raise PlanError(
                 f"wide descents' opening step must be > 0 mm, got {self.opening_step_mm}"

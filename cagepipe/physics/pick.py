@@ -32,6 +32,10 @@ from cagepipe.physics.outcome import (
 from cagepipe.physics.scene import ContactSettings, HandModel, ObjectModel, Scene, build_scene
 from cagepipe.physics.simulate import Simulation, simulate
 
+HOLD_S_MAX = 60.0
+"""Longest rest at the top of the lift (s): slip shows within seconds; an hour would be 1.8
+million MuJoCo steps."""
+
 
 @dataclass(frozen=True)
 class PhysicsSettings:
@@ -69,6 +73,10 @@ class PhysicsSettings:
             raise PhysicsError(
                 f"hold must be > 0 s, sample rate > 0 Hz and overtravel >= 0 mm, got "
                 f"{self.hold_s} s, {self.sample_hz} Hz, {self.overtravel_mm} mm"
+            )
+        if not self.hold_s <= HOLD_S_MAX:
+            raise PhysicsError(
+                f"hold_s = {self.hold_s:g} is out of range; valid: > 0 and <= {HOLD_S_MAX:g} s"
             )
 
     @classmethod

@@ -22,6 +22,10 @@ from cagepipe.physics.scene import Scene
 
 _MM = 1e-3
 
+STEPS_MAX = 1_000_000
+"""Most integration steps of one pick (2000 s of physics at the default 2 ms step, about a
+minute of CPU); a longer path is a typo in the hold, the timestep or the motion limits."""
+
 
 @dataclass(frozen=True, eq=False)
 class Simulation:
@@ -97,7 +101,14 @@ def simulate(
     model = scene.model
     dt = model.opt.timestep
     every = max(round(1.0 / (sample_hz * dt)), 1)
-    n = int(np.ceil((path.t_s[-1] - path.t_s[0]) / dt))
+    duration_s = path.t_s[-1] - path.t_s[0]
+    if not duration_s / dt <= STEPS_MAX:  # also refuses NaN
+        raise PhysicsError(
+            f"a pick of {duration_s:.4g} s at timestep_s = {dt:g} is {duration_s / dt:.3g} steps, "
+            f"more than the limit of {STEPS_MAX}; shorten hold_s, raise timestep_s or the "
+            "velocity scale"
+        )
+    n = int(np.ceil(duration_s / dt))
     t = path.t_s[0] + dt * np.arange(n + 1)
     xyz, yaw, _ = path.at(t)
     q_hand = np.c_[xyz * _MM, yaw]

@@ -8,9 +8,21 @@ from typing import ClassVar
 from cagepipe.caging.cspace import Grid
 from cagepipe.geometry.formation import Hand
 from cagepipe.geometry.parallel_jaw import ParallelJaw
-from cagepipe.grasp.chance import ChanceOptions
+from cagepipe.grasp.chance import CHANCE_SAMPLES_MAX, ChanceOptions
 from cagepipe.options import N_B_BOXES, require, require_distinct, require_seed
 from cagepipe.shapes.demo import DEMO_OUTLINES
+from cagepipe.shapes.mpeg7 import MPEG7_FILES
+from cagepipe.stats import N_BOOT_MAX
+
+CAPTURES_MAX = 1000
+"""Most captures (object poses) per object: each is every condition × method, planned and
+picked (minutes of CPU); more is a typo that would run for days."""
+
+FRAMES_MAX = 1000
+"""Most frames per simulated capture (the SR4000 at 20 Hz for 50 s; 0.7 MiB a frame)."""
+
+OBJECTS_PER_KIND_MAX = 1000
+"""Most random shapes per group in the object mix (each object is one robustness job)."""
 
 
 @dataclass(frozen=True)
@@ -110,8 +122,12 @@ class RobustnessOptions:
 
     def __post_init__(self) -> None:
         r = "robustness"
-        self.chance  # noqa: B018  (ChanceOptions checks min_success and the sample counts)
-        require(self.captures >= 1, f"{r}.captures", self.captures, ">= 1")
+        for key in ("chance_samples", "chance_confirm"):
+            n = getattr(self, key)
+            require(1 <= n <= CHANCE_SAMPLES_MAX, f"{r}.{key}", n, f"1..{CHANCE_SAMPLES_MAX}")
+        self.chance  # noqa: B018  (ChanceOptions checks min_success)
+        require(1 <= self.captures <= CAPTURES_MAX, f"{r}.captures", self.captures,
+                f"1..{CAPTURES_MAX}")  # fmt: skip
         require(
             len(self.noise_levels) > 0 and min(self.noise_levels) >= 0,
             f"{r}.noise_levels",
@@ -128,18 +144,23 @@ class RobustnessOptions:
         require_distinct(self.pose_errors_mm, f"{r}.pose_errors_mm")
         require_distinct(self.demo_objects, f"{r}.demo_objects")
         require(self.combined_level >= 0, f"{r}.combined_level", self.combined_level, ">= 0")
-        require(self.n_boot >= 100, f"{r}.n_boot", self.n_boot, ">= 100")
+        require(100 <= self.n_boot <= N_BOOT_MAX, f"{r}.n_boot", self.n_boot, f"100..{N_BOOT_MAX}")
         for key in ("control_xy_mm", "control_theta_deg", "pose_jitter_mm", "approach_margin_mm"):
             require(getattr(self, key) >= 0, f"{r}.{key}", getattr(self, key), ">= 0")
-        require(self.n_frames >= 1, f"{r}.frames", self.n_frames, ">= 1")
+        require(1 <= self.n_frames <= FRAMES_MAX, f"{r}.frames", self.n_frames, f"1..{FRAMES_MAX}")
         for key in ("width_step_mm", "antipodal_theta_step_deg", "antipodal_offset_step_mm"):
             require(getattr(self, key) > 0, f"{r}.{key}", getattr(self, key), "> 0")
         require(self.friction >= 0, f"{r}.friction", self.friction, ">= 0")
         require(self.n_b >= 0, "grid.n_b_boxes", self.n_b, ">= 0")
         unknown = sorted(set(self.demo_objects) - set(DEMO_OUTLINES))
         require(not unknown, f"{r}.demo_objects", unknown, ", ".join(DEMO_OUTLINES))
-        for key in ("random_per_group", "mpeg7_shapes", "max_failure_logs"):
-            require(getattr(self, key) >= 0, f"{r}.{key}", getattr(self, key), ">= 0")
+        for key, most in (
+            ("random_per_group", OBJECTS_PER_KIND_MAX),
+            ("mpeg7_shapes", MPEG7_FILES),
+        ):
+            n = getattr(self, key)
+            require(0 <= n <= most, f"{r}.{key}", n, f"0..{most}")
+        require(self.max_failure_logs >= 0, f"{r}.max_failure_logs", self.max_failure_logs, ">= 0")
         for key in ("seed", "random_seed", "mpeg7_seed"):
             require_seed(getattr(self, key), f"{r}.{key}")
         require(self.grid_boxes_xy >= 4, f"{r}.grid_boxes_xy", self.grid_boxes_xy, ">= 4")

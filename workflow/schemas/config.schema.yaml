@@ -273,11 +273,13 @@ properties:
         description: "`plan --chance` ranks its candidates on this many outline samples (K)"
         type: integer
         minimum: 1
+        maximum: 10000
         default: 32
       chance_confirm:
         description: fresh outline samples the estimate of the chosen `plan --chance` rests on
         type: integer
         minimum: 1
+        maximum: 10000
         default: 96
   certify:
     description: certification where a verdict drives a robot (plans, cage --certify)
@@ -383,13 +385,13 @@ properties:
       velocity_scale:
         description: fraction of katana_driver's joint velocity limits the trajectory uses
         type: number
-        exclusiveMinimum: 0
+        minimum: 0.01
         maximum: 1
         default: 0.5
       acceleration_rad_s2:
         description: joint acceleration limit of the trajectory
         type: number
-        exclusiveMinimum: 0
+        minimum: 0.01
         default: 1.5
       control_rate_hz:
         description: control rate of the sim driver (the KNI cycle is 10 ms)
@@ -488,6 +490,7 @@ properties:
             description: rest at the top of the lift over which slip is measured
             type: number
             exclusiveMinimum: 0
+            maximum: 60
             default: 1.0
           sample_hz:
             description: rate of the recorded states, physics_states.parquet and the Rerun log
@@ -520,6 +523,7 @@ properties:
         description: random shapes (Alg. 1) of each group a, b, c, fitted to shapes.diameter_mm
         type: integer
         minimum: 0
+        maximum: 1000
         default: 2
       random_seed:
         description: seed of the random shapes (indices 0.. of each group's stream)
@@ -529,6 +533,7 @@ properties:
         description: MPEG-7 shapes, one per class, from a seeded permutation of shapes.mpeg7_dir
         type: integer
         minimum: 0
+        maximum: 1400
         default: 4
       mpeg7_seed:
         description: seed of the MPEG-7 pick
@@ -538,6 +543,7 @@ properties:
         description: captures (object poses) per object, shared by every condition
         type: integer
         minimum: 1
+        maximum: 1000
         default: 2
       noise_levels:
         description: SR4000 noise scales of the shape condition (1 - the datasheet figures)
@@ -564,6 +570,7 @@ properties:
         description: bootstrap resamples of the object-clustered intervals
         type: integer
         minimum: 100
+        maximum: 100000
         default: 2000
       min_success:
         description: >-
@@ -577,11 +584,13 @@ properties:
         description: caging_chance ranks its candidates on this many outline samples (K)
         type: integer
         minimum: 1
+        maximum: 10000
         default: 32
       chance_confirm:
         description: fresh outline samples caging_chance's estimate of the chosen plan rests on
         type: integer
         minimum: 1
+        maximum: 10000
         default: 96
       control_error_mm:
         description: bound of the uniform control error in x and in y of the combined condition
@@ -602,6 +611,7 @@ properties:
         description: frames per simulated capture (fused by perception; >= 2 for perception's error bound)
         type: integer
         minimum: 1
+        maximum: 1000
         default: 20
       width_step_mm:
         description: step between the caging hands' open widths
@@ -654,6 +664,6 @@ properties:
     type: object
     default: {}
     properties:
-      random_per_group: {type: integer, minimum: 0, default: 30, description: random shapes per group a, b, c}
-      mpeg7_shapes: {type: integer, minimum: 0, default: 60, description: MPEG-7 shapes, one per class}
-      captures: {type: integer, minimum: 1, default: 1, description: captures per object}
+      random_per_group: {type: integer, minimum: 0, maximum: 1000, default: 30, description: random shapes per group a, b, c}
+      mpeg7_shapes: {type: integer, minimum: 0, maximum: 1400, default: 60, description: MPEG-7 shapes, one per class}
+      captures: {type: integer, minimum: 1, maximum: 1000, default: 1, description: captures per object}
