@@ -72,8 +72,8 @@ class MotionLimits:
             )
         if not self.acceleration_rad_s2 >= ACCELERATION_MIN_RAD_S2:
             raise KinematicsError(
-                f"joint acceleration must be >= {ACCELERATION_MIN_RAD_S2:g} rad/s², got "
-                f"{self.acceleration_rad_s2}"
+                f"motion limit acceleration_rad_s2 must be >= {ACCELERATION_MIN_RAD_S2:g} "
+                f"rad/s², got {self.acceleration_rad_s2}"
             )
         for name in (
             "acceleration_rad_s2",
