@@ -10,11 +10,14 @@ from __future__ import annotations
 import json
 import os
 import re
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 from unittest import mock
 
+import mcap.writer
 import numpy as np
 import pyarrow.parquet as pq
 from hypothesis import HealthCheck, settings
@@ -91,7 +94,8 @@ def make_inputs(d: Path) -> Path:
 
 def _round_two_inputs(d: Path, plan: dict, formations: dict, form: dict, obj: dict) -> None:
     """Inputs of the second round: empty and duplicated lists, non-rigid frames, bad
-    quaternions, a YAML error, a polygon over the vertex limit, maps to conflict with."""
+    quaternions, a YAML error, a polygon over the vertex limit, a capture over the memory
+    budget, maps to conflict with."""
     for name, frame in {
         "scaled": np.diag([2.0, 2.0, 2.0, 1.0]),
         "sheared": np.array([[1, 0.3, 0, 250], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]]),
@@ -129,6 +133,12 @@ def _round_two_inputs(d: Path, plan: dict, formations: dict, form: dict, obj: di
     ):
         capture_writer.write_capture(
             d / "zero_tf.mcap", sr4000.simulate_capture(square, n_frames=1)
+        )
+    whole = mcap.writer.ChunkIndex
+    claimed = {"side_effect": lambda **kw: whole(**{**kw, "uncompressed_size": 2**50})}
+    with mock.patch.object(mcap.writer, "ChunkIndex", **claimed):  # a 1 PiB capture, as indexed
+        capture_writer.write_capture(
+            d / "huge_capture.mcap", sr4000.simulate_capture(square, n_frames=1)
         )
     grid = ["--grid", "40,40,16", "--width-step", "10"]
     argv = ["cspace", "--polygon", str(d / "square.json"), "--out", str(d / "maps.npz"), *grid]
@@ -172,3 +182,20 @@ def start(argv: list[str]) -> subprocess.Popen:
     cmd = [sys.executable, "-m", "cagepipe", *argv]
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=env)  # fmt: skip
+
+
+def running(proc: subprocess.Popen, timeout_s: float = 120.0) -> None:
+    """Wait until `proc` (from `start`) runs cagepipe's own code: it then catches SIGTERM,
+    which the bare interpreter does not (Linux: /proc/PID/status, SigCgt). A signal sent
+    before, while Python itself starts, gets Python's own handling, outside cagepipe's reach."""
+    status = Path(f"/proc/{proc.pid}/status")
+    deadline = time.monotonic() + timeout_s
+    while proc.poll() is None and time.monotonic() < deadline:
+        try:
+            caught = next(line for line in status.read_text().splitlines()
+                          if line.startswith("SigCgt:"))  # fmt: skip
+        except (OSError, StopIteration):
+            return
+        if int(caught.split()[1], 16) >> (signal.SIGTERM - 1) & 1:
+            return
+        time.sleep(0.005)
