@@ -8,6 +8,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from cagepipe import robustness
 from cagepipe.cli import main
 from cagepipe.errors import InputFileError
 from cagepipe.report.pages import Stamp, checkout_stamp, duration, write_pages
@@ -144,6 +145,19 @@ def test_a_long_run_page_is_kept_until_its_results_exist(results: Path, tmp_path
     text = (out / "robustness_full.md").read_text()
     assert "Recorded by hand" not in text and "abc1234def" in text
     assert "| oracle, physics | 0 / – / 0 [10, 60] |" in text
+    assert "Partial run" not in text  # no objects.json: nothing to compare with
+
+
+def test_a_partial_robustness_run_is_named_on_its_page(results: Path, tmp_path: Path) -> None:
+    objects = robustness.object_set(demo=("box", "triangle"), random_per_group=6, n_mpeg7=0)
+    assert len(objects) == 20  # the rates name 15 objects
+    robustness.write_objects(results / "robustness/objects.json", objects)
+    write_pages(results, tmp_path, STAMP)
+    page = (tmp_path / "robustness.md").read_text()
+    assert "**Partial run:** these tables rest on 15 of the 20 objects" in page
+    robustness.write_objects(results / "robustness/objects.json", objects[:15])
+    write_pages(results, tmp_path, STAMP)
+    assert "Partial run" not in (tmp_path / "robustness.md").read_text()
 
 
 def test_a_default_page_without_its_results_is_an_error(results: Path, tmp_path: Path) -> None:

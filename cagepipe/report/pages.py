@@ -21,6 +21,7 @@ import pandas as pd
 
 from cagepipe.errors import InputFileError
 from cagepipe.files import output_set, write_text
+from cagepipe.robustness.objects import read_objects
 
 PAGES_DIR = "docs/results"
 """Where the pages go, relative to the repository."""
