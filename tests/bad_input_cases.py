@@ -327,7 +327,7 @@ CASES = {
     ),
     "robustness-summarise-n-boot-small": (
         "robustness summarise --trials {i}/set.parquet --out-dir {o} --n-boot 5",
-        r"--n-boot: 5 is out of range; valid: an integer 100\.\.1000000000",
+        r"--n-boot: 5 is out of range; valid: an integer 100\.\.100000$",
     ),
     # --- round two: lists and ids (empty, duplicated, negative sizes) -----------------------
     "study-formations-none": (
