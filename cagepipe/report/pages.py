@@ -21,7 +21,13 @@ import pandas as pd
 
 from cagepipe.errors import InputFileError
 from cagepipe.files import output_set, write_text
-from cagepipe.robustness.objects import read_objects
+from cagepipe.report.markdown import need, pct, read_csv, table
+from cagepipe.report.robustness_sections import (
+    calibration_section,
+    paired_section,
+    robustness_rates_section,
+    run_extent,
+)
 
 PAGES_DIR = "docs/results"
 """Where the pages go, relative to the repository."""
@@ -70,32 +76,6 @@ def _utc_date(seconds: float) -> str:
     return dt.datetime.fromtimestamp(seconds, dt.UTC).strftime("%Y-%m-%d")
 
 
-# ---------------------------------------------------------------- Markdown pieces
-
-
-def _cell(value: object) -> str:
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return "–"
-    return str(value).replace("|", "\\|").replace("\n", " ")
-
-
-def table(rows: Iterable[Sequence[object]], header: Sequence[str]) -> list[str]:
-    """A Markdown table; None and NaN cells show as '–', '|' in a cell is escaped."""
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(_cell(v) for v in row) + " |" for row in rows]
-    return lines
-
-
-def pct(rate: float, low: float | None = None, high: float | None = None, *, digits=1) -> str:
-    """'93.1 %' or '93.1 % [91.2, 94.7]' from fractions; NaN gives '–'."""
-    if rate is None or math.isnan(rate):
-        return "–"
-    text = f"{100 * rate:.{digits}f} %"
-    if low is not None and high is not None and not (math.isnan(low) or math.isnan(high)):
-        text += f" [{100 * low:.{digits}f}, {100 * high:.{digits}f}]"
-    return text
-
-
 def duration(seconds: float) -> str:
     """'4.2 s', '3 min 5 s' or '1 h 14 min'."""
     if seconds < 60:
@@ -107,26 +87,12 @@ def duration(seconds: float) -> str:
     return f"{hours} h {minutes} min"
 
 
-def _read_csv(path: Path) -> pd.DataFrame:
-    try:
-        return pd.read_csv(path)
-    except (OSError, ValueError) as exc:
-        raise InputFileError(f"{path}: cannot read as CSV ({exc})") from None
-
-
-def _need(df: pd.DataFrame, columns: Sequence[str], path: Path) -> pd.DataFrame:
-    missing = [c for c in columns if c not in df.columns]
-    if missing:
-        raise InputFileError(f"{path}: missing columns {', '.join(missing)}")
-    return df
-
-
 # ---------------------------------------------------------------- sections
 
 
 def claims_section(path: Path) -> list[str]:
     """The claims table of a `claims.csv` (study or robustness)."""
-    df = _need(_read_csv(path), ["claim", "paper", "measured", "verdict"], path)
+    df = need(read_csv(path), ["claim", "paper", "measured", "verdict"], path)
     header = ["claim of the paper", "measured", "verdict"]
     has_sample = "sample" in df.columns
     if has_sample:
@@ -140,7 +106,7 @@ def claims_section(path: Path) -> list[str]:
 
 def rate_section(path: Path, *, by: Sequence[str], title: dict[str, str]) -> list[str]:
     """A rate table (n_shapes, rate, ci_low, ci_high) with the key columns `by`."""
-    df = _need(_read_csv(path), [*by, "n_shapes", "rate", "ci_low", "ci_high"], path)
+    df = need(read_csv(path), [*by, "n_shapes", "rate", "ci_low", "ci_high"], path)
     rows = [
         [*(r[c] for c in by), int(r["n_shapes"]), pct(r["rate"], r["ci_low"], r["ci_high"])]
         for _, r in df.iterrows()
@@ -148,90 +114,12 @@ def rate_section(path: Path, *, by: Sequence[str], title: dict[str, str]) -> lis
     return table(rows, [*(title.get(c, c) for c in by), "shapes", "caged [95 %]"])
 
 
-def _condition_label(condition: str, level: float, scoring: str) -> str:
-    if condition == "pose":
-        return f"pose {level:g} mm, {scoring}"
-    if condition == "oracle":
-        return f"oracle, {scoring}"
-    return f"{condition} {level:g}×, {scoring}"
-
-
-def robustness_rates_section(path: Path) -> list[str]:
-    """`rates.csv` of a robustness run as condition × method cells: accepted % / success
-    given accepted % / success % [object-bootstrap 95 % interval of the last]."""
-    keys = ["method", "condition", "level", "scoring"]
-    rates = ["accepted_rate", "success_given_accepted", "success_rate", "ci_low", "ci_high"]
-    df = _need(_read_csv(path), [*keys, "n", *rates], path)
-    methods = list(dict.fromkeys(df["method"]))
-    cells: dict[tuple[str, str], str] = {}
-    for r in df.itertuples():
-        label = _condition_label(r.condition, r.level, r.scoring)
-        given = (
-            "–" if math.isnan(r.success_given_accepted) else f"{100 * r.success_given_accepted:.0f}"
-        )
-        cells[label, r.method] = (
-            f"{100 * r.accepted_rate:.0f} / {given} / {100 * r.success_rate:.0f} "
-            f"[{100 * r.ci_low:.0f}, {100 * r.ci_high:.0f}]"
-        )
-    labels = list(dict.fromkeys(label for label, _ in cells))
-    n = df.groupby(["condition", "level", "scoring"])["n"].max()
-    lines = [
-        f"Trials per cell: {_span(int(n.min()), int(n.max()))}. A cell is accepted % / success "
-        "given accepted % / success % [95 % interval of the last, objects resampled].",
-        "",
-    ]
-    return lines + table(
-        [[label, *(cells.get((label, m)) for m in methods)] for label in labels],
-        ["condition", *methods],
-    )
-
-
-def paired_section(path: Path, *, condition: str = "combined", level: float = 1.0) -> list[str]:
-    """`mcnemar.csv`'s physics tests in one condition: per reference and rival, the discordant
-    pairs and the exact p-value."""
-    cols = ["reference", "method", "condition", "level", "scoring", "pairs", "only_reference"]
-    df = _need(_read_csv(path), [*cols, "only_method", "p_value"], path)
-    df = df[(df["condition"] == condition) & (df["level"] == level) & (df["scoring"] == "physics")]
-    rows = [
-        [r.reference, r.method, int(r.pairs), int(r.only_reference), int(r.only_method),
-         f"{r.p_value:.2g}"]
-        for r in df.itertuples()
-    ]  # fmt: skip
-    header = ["reference", "rival", "pairs", "reference only", "rival only", "p"]
-    note = f"{condition} {level:g}×, physics score, exact McNemar tests."
-    return [note, "", *table(rows, header)]
-
-
-def calibration_section(path: Path) -> list[str]:
-    """`calibration.csv`'s pooled bins: trials, mean prediction, observed success [Wilson]."""
-    cols = ["condition", "bin_low", "bin_high", "n", "predicted", "observed", "observed_low"]
-    df = _need(_read_csv(path), [*cols, "observed_high", "difference", "brier"], path)
-    pooled = df[df["condition"] == "all"]
-    if pooled.empty:
-        return ["No caging_chance trial has an observed outcome."]
-    rows = [
-        [f"{r.bin_low:.1f}–{r.bin_high:.1f}", int(r.n), pct(r.predicted),
-         pct(r.observed, r.observed_low, r.observed_high), f"{100 * r.difference:+.1f}"]
-        for r in pooled.itertuples()
-    ]  # fmt: skip
-    return [
-        f"caging_chance's predicted success against the physics outcome of its chosen pre-grasp "
-        f"(refused ones too), all conditions pooled; Brier score {pooled['brier'].iloc[0]:.3f}.",
-        "",
-        *table(rows, ["predicted bin", "trials", "mean prediction", "observed [95 %]", "points"]),
-    ]
-
-
-def _span(low: int, high: int) -> str:
-    return f"{low}" if low == high else f"{low}–{high}"
-
-
 def timings_section(benchmarks: Path) -> list[str]:
     """Per rule (robustness rules per experiment) of Snakemake's benchmark TSVs: jobs,
     job wall time summed and at most, CPU time summed and the peak resident memory."""
     groups: dict[str, list[pd.DataFrame]] = {}
     for tsv in sorted(benchmarks.rglob("*.tsv")):
-        df = _need(_read_csv_tsv(tsv), ["s", "cpu_time", "max_rss"], tsv)
+        df = need(_read_csv_tsv(tsv), ["s", "cpu_time", "max_rss"], tsv)
         groups.setdefault(_rule_of(tsv.relative_to(benchmarks)), []).append(df.iloc[:1])
     if not groups:
         raise InputFileError(f"{benchmarks}: no benchmark TSV (run the default target first)")
@@ -276,7 +164,7 @@ def _read_csv_tsv(path: Path) -> pd.DataFrame:
 
 def generic_section(path: Path, columns: Sequence[str]) -> list[str]:
     """The `columns` of a table (those present), fractions in `*rate*`/`share*` columns as %."""
-    df = _read_csv(path)
+    df = read_csv(path)
     cols = [c for c in columns if c in df.columns]
     if not cols:
         raise InputFileError(f"{path}: none of the columns {', '.join(columns)}")
@@ -321,22 +209,6 @@ def _study(results: Path) -> list[str]:
         "## One-actuator rows (h fixed, w free)",
         "",
         *rate_section(tables / "row_rate.csv", by=["set", "h_mm"], title=by),
-    ]
-
-
-def run_extent(folder: Path) -> list[str]:
-    """A line naming a partial run: fewer objects in `rates.csv` than in `objects.json`."""
-    listed = folder / "objects.json"
-    if not listed.is_file():
-        return []
-    planned = len(read_objects(listed))
-    ran = int(_read_csv(folder / "rates.csv")["objects"].max())
-    if ran >= planned:
-        return []
-    return [
-        f"**Partial run:** these tables rest on {ran} of the {planned} objects of "
-        "`objects.json` (the run was stopped before every object's trials were made).",
-        "",
     ]
 
 

@@ -1,5 +1,6 @@
-"""The boundary error of a refined outline: the calibrated bound from the vertices' covariances,
-and (for simulated captures) the measured error in both directions.
+"""The boundary error of a refined outline: the vertices' covariances from the fit's Jacobian,
+the calibrated bound from them, and (for simulated captures) the measured error in both
+directions.
 
 A boundary point at parameter t of edge (a, b) has the normal standard error
 σ² = (1 − t)² nᵀΣₐn + t² nᵀΣ_b n (the vertices' covariances, n the edge normal). The bound
@@ -26,6 +27,25 @@ SIGMA_FACTOR = 5.0
 """Multiple of σ₉₅ in the bound. MODEL_MM and SIGMA_FACTOR are the smallest round pair whose
 bound covers the true p95 in at least 90 % of capture 0 of the 15 robustness objects at each
 of 0×, 1×, 2× noise (`benchmarks/perception_refinement.py`, commit 0dcb386): in-sample."""
+
+
+def vertex_normals(v: np.ndarray) -> np.ndarray:
+    """(N, 2) outward unit normals of a counter-clockwise outline's vertices (edge bisectors)."""
+    e = np.roll(v, -1, axis=0) - v
+    n = np.c_[e[:, 1], -e[:, 0]] / np.maximum(np.linalg.norm(e, axis=1, keepdims=True), 1e-12)
+    m = n + np.roll(n, 1, axis=0)
+    length = np.linalg.norm(m, axis=1, keepdims=True)
+    return np.where(length > 1e-6, m / np.maximum(length, 1e-12), n)
+
+
+def vertex_covariance_mm2(res, normals: np.ndarray) -> np.ndarray:
+    """(N, 2, 2) vertex covariances s² σᵢ² nᵢnᵢᵀ (mm²) from a least-squares result's Jacobian
+    (its first N parameters: the vertices' normal offsets; s² ≥ 1)."""
+    J = res.jac.toarray() if hasattr(res.jac, "toarray") else np.asarray(res.jac)
+    dof = max(J.shape[0] - J.shape[1], 1)
+    s2 = max(2.0 * res.cost / dof, 1.0)
+    var = np.maximum(np.diag(np.linalg.pinv(J.T @ J))[: len(normals)], 0.0) * s2
+    return var[:, None, None] * normals[:, :, None] * normals[:, None, :]
 
 
 def boundary_sigma_mm(vertices_mm: np.ndarray, covariance_mm2: np.ndarray) -> np.ndarray:

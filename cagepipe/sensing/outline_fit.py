@@ -31,6 +31,7 @@ from scipy.optimize import least_squares
 from scipy.sparse import csr_matrix
 
 from cagepipe.errors import CagepipeError
+from cagepipe.sensing.outline_error import vertex_covariance_mm2, vertex_normals
 from cagepipe.sensing.sensor_model import (
     PixelRays,
     SceneParameters,
@@ -151,7 +152,7 @@ class _Problem:
     def __init__(self, rays: PixelRays, obs: _Observation, v0: np.ndarray, side_mm: float):
         self.rays, self.obs, self.v0, self.side = rays, obs, v0, side_mm
         self.n = len(v0)
-        self.normals = _vertex_normals(v0)
+        self.normals = vertex_normals(v0)
         self.depth_ok = np.isfinite(obs.depth_mm)
         self.amp_ok = np.isfinite(obs.amplitude)
         self.ramp = side_mm
@@ -332,24 +333,6 @@ def _initial_scene(rays: PixelRays, obs: _Observation, polygon, height_mm: float
     return SceneParameters(height_mm, bias, rho_p, rho_o)
 
 
-def _vertex_normals(v: np.ndarray) -> np.ndarray:
-    """(N, 2) outward unit normals of a counter-clockwise outline's vertices (edge bisectors)."""
-    e = np.roll(v, -1, axis=0) - v
-    n = np.c_[e[:, 1], -e[:, 0]] / np.maximum(np.linalg.norm(e, axis=1, keepdims=True), 1e-12)
-    m = n + np.roll(n, 1, axis=0)
-    length = np.linalg.norm(m, axis=1, keepdims=True)
-    return np.where(length > 1e-6, m / np.maximum(length, 1e-12), n)
-
-
-def _covariance(res, normals: np.ndarray) -> np.ndarray:
-    """(N, 2, 2) vertex covariances s² σᵢ² nᵢnᵢᵀ from the fit's Jacobian (s² ≥ 1)."""
-    J = res.jac.toarray() if hasattr(res.jac, "toarray") else np.asarray(res.jac)
-    dof = max(J.shape[0] - J.shape[1], 1)
-    s2 = max(2.0 * res.cost / dof, 1.0)
-    var = np.maximum(np.diag(np.linalg.pinv(J.T @ J))[: len(normals)], 0.0) * s2
-    return var[:, None, None] * normals[:, :, None] * normals[:, None, :]
-
-
 def _removable(v: np.ndarray, cov: np.ndarray) -> np.ndarray:
     """Vertices within two standard errors (at least REMOVE_MM) of their neighbours' chord."""
     prev, nxt = np.roll(v, 1, axis=0), np.roll(v, -1, axis=0)
@@ -417,7 +400,7 @@ def _fit_rounds(rays, obs, v, scene, side_mm: float, sub_mm: float, max_nfev: in
             x = res.x
         evaluations += problem.evaluations
         v, scene = problem.unpack(x)
-        cov = _covariance(res, problem.normals)
+        cov = vertex_covariance_mm2(res, problem.normals)
         drop = _removable(v, cov)
         if round_ == 1:
             break
