@@ -27,7 +27,6 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from cagepipe.errors import CaptureError
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.sensing.sr4000 import (
     CONFIDENCE_MIN,
@@ -36,6 +35,7 @@ from cagepipe.sensing.sr4000 import (
     Capture,
     Frame,
     GroundTruth,
+    check_scene,
     default_camera_pose,
 )
 
@@ -145,13 +145,8 @@ def simulate_point_capture(
     Capture
         With `truth` set to the target's outline and pose.
     """
-    if n_frames < 1:
-        raise CaptureError(f"n_frames must be at least 1, got {n_frames}")
-    if not (math.isfinite(height_mm) and height_mm > 0):
-        raise CaptureError(f"object height_mm = {height_mm} is out of range; valid: finite > 0 mm")
     noise = noise or PointSensorNoise()
-    if not (math.isfinite(noise.scale) and noise.scale >= 0):
-        raise CaptureError(f"noise scale must be a finite number >= 0, got {noise.scale}")
+    check_scene(n_frames, height_mm, rate_hz, pose_table, noise.scale)
     outline = polygon_mm if isinstance(polygon_mm, Polygon) else Polygon(polygon_mm)
     x, y, theta = (float(v) for v in pose_table)
     placed = outline.transformed(x, y, theta)

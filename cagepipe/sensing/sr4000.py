@@ -305,6 +305,22 @@ def _render(
     return mixed, amp.mean(axis=-1), spread
 
 
+def check_scene(
+    n_frames: int, height_mm: float, rate_hz: float, pose_table: Sequence[float], scale: float
+) -> None:
+    """CaptureError naming the first argument of a simulated capture that is out of range."""
+    if n_frames < 1:
+        raise CaptureError(f"n_frames must be at least 1, got {n_frames}")
+    if not (math.isfinite(height_mm) and height_mm > 0):
+        raise CaptureError(f"object height_mm = {height_mm} is out of range; valid: finite > 0 mm")
+    if not (math.isfinite(rate_hz) and rate_hz > 0):
+        raise CaptureError(f"frame rate_hz = {rate_hz} is out of range; valid: finite > 0 Hz")
+    if not all(math.isfinite(float(v)) for v in pose_table):
+        raise CaptureError(f"object pose must be finite (x mm, y mm, θ rad), got {pose_table}")
+    if not (math.isfinite(scale) and scale >= 0):
+        raise CaptureError(f"noise scale must be a finite number >= 0, got {scale}")
+
+
 def simulate_capture(
     polygon_mm: Polygon | np.ndarray,
     pose_table: Sequence[float] = (300.0, 0.0, 0.0),
@@ -347,16 +363,7 @@ def simulate_capture(
     Capture
         With `truth` set to the target's outline and pose.
     """
-    if n_frames < 1:
-        raise CaptureError(f"n_frames must be at least 1, got {n_frames}")
-    if not (math.isfinite(height_mm) and height_mm > 0):
-        raise CaptureError(f"object height_mm = {height_mm} is out of range; valid: finite > 0 mm")
-    if not (math.isfinite(rate_hz) and rate_hz > 0):
-        raise CaptureError(f"frame rate_hz = {rate_hz} is out of range; valid: finite > 0 Hz")
-    if not all(math.isfinite(float(v)) for v in pose_table):
-        raise CaptureError(f"object pose must be finite (x mm, y mm, θ rad), got {pose_table}")
-    if noise is not None and not (math.isfinite(noise.scale) and noise.scale >= 0):
-        raise CaptureError(f"noise scale must be a finite number >= 0, got {noise.scale}")
+    check_scene(n_frames, height_mm, rate_hz, pose_table, 1.0 if noise is None else noise.scale)
     model = camera or CameraModel()
     camera_bytes = model.width_px * model.height_px * 20  # xyz, intensity, confidence
     check_memory(
