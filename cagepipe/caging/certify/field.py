@@ -69,32 +69,47 @@ def geometry(polygon: Polygon, formation: Formation) -> Geometry:
     )
 
 
-class DistanceField(NamedTuple):
-    """Signed-distance lattice around a polygon, filled tile by tile on first use.
+class LatticeFrame(NamedTuple):
+    """Where a distance lattice lies (scalars only, so the kernels pass it at no cost).
 
     Attributes
     ----------
-    segments : (M, 4) float64 ndarray
-        The polygon's ring edges (mm).
-    values : (U, V) float64 ndarray
-        Signed distance at node (u, v) = origin + (u, v)·spacing (mm; NaN until its tile is done).
-    done : (U/tile, V/tile) bool ndarray
-        Tiles filled so far.
     origin_x_mm, origin_y_mm, spacing_mm : float
+        Node (u, v) is at origin + (u, v)·spacing.
     tile : int
         Tile side (nodes).
     error_mm : float
         Bound on a node value's error as the value anywhere in its cell: spacing/√2.
     """
 
-    segments: np.ndarray
-    values: np.ndarray
-    done: np.ndarray
     origin_x_mm: float
     origin_y_mm: float
     spacing_mm: float
     tile: int
     error_mm: float
+
+
+class DistanceField(NamedTuple):
+    """Signed-distance lattice around a polygon, filled tile by tile on first use.
+
+    The kernels take its arrays one by one: numba counts a reference at every use of an
+    array held in a tuple, which made the searches four times slower.
+
+    Attributes
+    ----------
+    segments : (M, 4) float64 ndarray
+        The polygon's ring edges (mm).
+    values : (U, V) float64 ndarray
+        Signed distance at node (u, v) (mm; NaN until its tile is done).
+    done : (U/tile, V/tile) bool ndarray
+        Tiles filled so far.
+    frame : LatticeFrame
+    """
+
+    segments: np.ndarray
+    values: np.ndarray
+    done: np.ndarray
+    frame: LatticeFrame
 
 
 def distance_field(geom: Geometry, rho_max_mm: float) -> DistanceField:
@@ -116,50 +131,51 @@ def distance_field(geom: Geometry, rho_max_mm: float) -> DistanceField:
     done = np.zeros(tuple(tiles), dtype=bool)
     while len(_LATTICES) >= 2:
         _LATTICES.pop(next(iter(_LATTICES)))
-    _LATTICES[key] = DistanceField(
-        geom.segments, values, done, float(lo[0]), float(lo[1]), h, _TILE, h / np.sqrt(2)
-    )
+    frame = LatticeFrame(float(lo[0]), float(lo[1]), h, _TILE, h / np.sqrt(2))
+    _LATTICES[key] = DistanceField(geom.segments, values, done, frame)
     return _LATTICES[key]
 
 
 @numba.njit(cache=True)
-def field_value(field, px, py):
+def field_value(segments, values, done, lat, px, py):
     """Signed distance at the lattice node nearest p (within h/√2 of the exact one), the
-    node's tile computed exactly on first use; +inf off the lattice (far from the object)."""
-    values, h, tile = field.values, field.spacing_mm, np.int64(field.tile)
-    u = np.int64(np.floor((px - field.origin_x_mm) / h + 0.5))
-    v = np.int64(np.floor((py - field.origin_y_mm) / h + 0.5))
+    node's tile computed exactly on first use; +inf off the lattice (far from the object).
+    The lattice is a `DistanceField`'s arrays and frame `lat`."""
+    h, tile = lat.spacing_mm, np.int64(lat.tile)
+    u = np.int64(np.floor((px - lat.origin_x_mm) / h + 0.5))
+    v = np.int64(np.floor((py - lat.origin_y_mm) / h + 0.5))
     if u < 0 or v < 0 or u >= values.shape[0] or v >= values.shape[1]:
         return np.inf
     a, b = u // tile, v // tile
-    if not field.done[a, b]:
+    if not done[a, b]:
         for uu in range(a * tile, min((a + 1) * tile, values.shape[0])):
             for vv in range(b * tile, min((b + 1) * tile, values.shape[1])):
                 values[uu, vv] = signed_distance(
-                    field.segments, field.origin_x_mm + uu * h, field.origin_y_mm + vv * h
+                    segments, lat.origin_x_mm + uu * h, lat.origin_y_mm + vv * h
                 )
-        field.done[a, b] = True
+        done[a, b] = True
     return values[u, v]
 
 
 @numba.njit(cache=True)
-def box_status(field, offsets, r_f, rho, delta, exact, x, y, th):
-    """WALL, UNCERTAIN or FREE for the box of centre (x, y, θ) and finger margins rho (K,):
-    a wall when fingers thinner by `delta` collide everywhere in it, free when the true
-    fingers are free everywhere in it. `exact`: exact distances, not the lattice's."""
+def box_status(segments, values, done, lat, offsets, r_f, rho, level, delta, exact, x, y, th):
+    """WALL, UNCERTAIN or FREE for the box of centre (x, y, θ) and finger margins
+    rho[level] (L, K): a wall when fingers thinner by `delta` collide everywhere in it, free
+    when the true fingers are free everywhere in it. `exact`: exact distances, not the
+    lattice's (`field_value`)."""
     c, s = np.cos(th), np.sin(th)
-    err = 0.0 if exact else field.error_mm
+    err = 0.0 if exact else lat.error_mm
     status = 2
     for k in range(offsets.shape[0]):
         fx, fy = offsets[k, 0], offsets[k, 1]
         px, py = x + c * fx - s * fy, y + s * fx + c * fy
         if exact:
-            g = signed_distance(field.segments, px, py) - r_f
+            g = signed_distance(segments, px, py) - r_f
         else:
-            g = field_value(field, px, py) - r_f
-        if g + delta <= -rho[k] - err - 1e-9:
+            g = field_value(segments, values, done, lat, px, py) - r_f
+        if g + delta <= -rho[level, k] - err - 1e-9:
             return 0
-        if g < rho[k] + err + 1e-9:
+        if g < rho[level, k] + err + 1e-9:
             status = 1
     return status
 

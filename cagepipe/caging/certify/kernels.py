@@ -1,8 +1,9 @@
 """The numba kernels over a mixed-resolution partition: box lookup and classification, the
 boxes touching a box, and the best-first search.
 
-Every kernel takes the partition as one structured argument (`PartitionArrays`); the kept
-search of `caging.certify.sweep` adds its own (`sweep_kernels.KeptSearch`).
+The entry kernels take the partition as one structured argument (`PartitionArrays`) and
+hand its arrays one by one to the functions of their loops; the kept search of
+`caging.certify.sweep` adds its own (`sweep_kernels.KeptSearch`).
 """
 
 from __future__ import annotations
@@ -14,33 +15,20 @@ import numba
 import numpy as np
 
 from cagepipe.caging.certify import block_table
-from cagepipe.caging.certify.field import DistanceField, box_status
+from cagepipe.caging.certify.field import LatticeFrame, box_status
 
 BLOCK = 8  # boxes are stored in blocks of 8 × 8 × 8 (t, i, j)
 
 
-class PartitionArrays(NamedTuple):
-    """The partition of one certification as the kernels see it (`partition.Partition`).
+class Frame(NamedTuple):
+    """The scalars of a partition (`PartitionArrays.frame`).
 
     Attributes
     ----------
-    field : DistanceField
-    offsets : (K, 2) float64 ndarray
-        Finger offsets (mm).
+    lattice : field.LatticeFrame
     finger_radius_mm : float
     delta_mm : float
         Walls are boxes where fingers thinner by δ collide (0: the true fingers).
-    exact : (L,) bool ndarray
-        Levels classified on exact distances (the δ floor), not on the lattice.
-    rho : (L, K) float64 ndarray
-        Margin ρ_k of finger k over a box of level ℓ (mm).
-    uncertain_cost : (L,) float64 ndarray
-        What an uncertain box of level ℓ adds to a weighted search's cost (far above any
-        distance, so that paths through fewer or finer uncertain boxes come first).
-    cell, dth : (L,) float64 ndarray
-        Box side c_ℓ (mm) and θ box Δθ_ℓ (rad) of level ℓ.
-    nth : (L,) int64 ndarray
-        θ boxes in a turn at level ℓ.
     extent_mm, theta0_rad : float
         Box (t, i, j) of level ℓ starts at (-L + i·c_ℓ, -L + j·c_ℓ, θ₀ + t·Δθ_ℓ).
     coarsest, finest : int
@@ -49,29 +37,11 @@ class PartitionArrays(NamedTuple):
         The polygon's centroid.
     far_reach_mm : float
         R_obj + reach + r_f: beyond it (plus a box) every configuration is free.
-    win : (L + 1, 6) int64 ndarray
-        Per level: (i0, blocks along i, j0, blocks along j, blocks along θ, first block index).
-    table_keys : (T,) int64 ndarray
-    table_blocks : (T,) int32 ndarray
-        Block number + 1 of every allocated block of every level (`block_table`).
-    status, split : (S,) int8 ndarray
-        Per stored box: WALL, UNCERTAIN, FREE or -1 (not yet classified); split flag.
-    stamp : (S,) int32 ndarray
-        Visit stamp of `search`.
-    visit : (S,) int32 ndarray
-        1 + the kept search's row of a box, -1 cut out for the round, 0 otherwise.
     """
 
-    field: DistanceField
-    offsets: np.ndarray
+    lattice: LatticeFrame
     finger_radius_mm: float
     delta_mm: float
-    exact: np.ndarray
-    rho: np.ndarray
-    uncertain_cost: np.ndarray
-    cell: np.ndarray
-    dth: np.ndarray
-    nth: np.ndarray
     extent_mm: float
     theta0_rad: float
     coarsest: int
@@ -79,19 +49,71 @@ class PartitionArrays(NamedTuple):
     centre_x_mm: float
     centre_y_mm: float
     far_reach_mm: float
+
+
+class PartitionArrays(NamedTuple):
+    """The partition of one certification as the kernels see it (`partition.Partition`).
+
+    The entry kernels unpack it and hand its arrays one by one to the functions they call
+    in their loops (`slot`, `status_of`, `final`, `touching`): numba counts a reference at
+    every use of an array held in a tuple, and that cost the searches a factor of four.
+    The classification arrays go in the order (segments, values, done, offsets, rho, exact,
+    cell, dth), after the box store's (win, keys, blocks, status[, split]).
+
+    Attributes
+    ----------
+    win : (L + 1, 6) int64 ndarray
+        Per level: (i0, blocks along i, j0, blocks along j, blocks along θ, first block index).
+    keys : (T,) int64 ndarray
+    blocks : (T,) int32 ndarray
+        Block number + 1 of every allocated block of every level (`block_table`).
+    status, split : (S,) int8 ndarray
+        Per stored box: WALL, UNCERTAIN, FREE or -1 (not yet classified); split flag.
+    stamp : (S,) int32 ndarray
+        Visit stamp of `search`.
+    visit : (S,) int32 ndarray
+        1 + the kept search's row of a box, -1 cut out for the round, 0 otherwise.
+    segments, values, done : ndarray
+        The distance field's arrays (`field.DistanceField`).
+    offsets : (K, 2) float64 ndarray
+        Finger offsets (mm).
+    rho : (L, K) float64 ndarray
+        Margin ρ_k of finger k over a box of level ℓ (mm).
+    exact : (L,) bool ndarray
+        Levels classified on exact distances (the δ floor), not on the lattice.
+    cell, dth : (L,) float64 ndarray
+        Box side c_ℓ (mm) and θ box Δθ_ℓ (rad) of level ℓ.
+    nth : (L,) int64 ndarray
+        θ boxes in a turn at level ℓ.
+    uncertain_cost : (L,) float64 ndarray
+        What an uncertain box of level ℓ adds to a weighted search's cost (far above any
+        distance, so that paths through fewer or finer uncertain boxes come first).
+    frame : Frame
+    """
+
     win: np.ndarray
-    table_keys: np.ndarray
-    table_blocks: np.ndarray
+    keys: np.ndarray
+    blocks: np.ndarray
     status: np.ndarray
     split: np.ndarray
     stamp: np.ndarray
     visit: np.ndarray
+    segments: np.ndarray
+    values: np.ndarray
+    done: np.ndarray
+    offsets: np.ndarray
+    rho: np.ndarray
+    exact: np.ndarray
+    cell: np.ndarray
+    dth: np.ndarray
+    nth: np.ndarray
+    uncertain_cost: np.ndarray
+    frame: Frame
 
 
 @numba.njit(cache=True, inline="always")
-def slot(p, lv, t, i, j):
+def slot(win, keys, blocks, lv, t, i, j):
     """Storage index of box (lv, t, i, j), -1 when its block is not allocated."""
-    win = p.win
     ii = i - win[lv, 0]
     jj = j - win[lv, 2]
     if ii < 0 or jj < 0:
@@ -100,61 +122,81 @@ def slot(p, lv, t, i, j):
     if bi >= win[lv, 1] or bj >= win[lv, 3]:
         return np.int64(-1)
     index = win[lv, 5] + ((t >> 3) * win[lv, 1] + bi) * win[lv, 3] + bj
-    block = block_table.find(p.table_keys, p.table_blocks, index)
+    block = block_table.find(keys, blocks, index)
     if block == 0:
         return np.int64(-1)
     return (np.int64(block) - 1) * 512 + ((t & 7) * 8 + (ii & 7)) * 8 + (jj & 7)
 
 
 @numba.njit(cache=True)
-def status_of(p, level, t, i, j):
+def status_of(
+    win, keys, blocks, status, segments, values, done, offsets, rho, exact, cell, dth, g,
+    level, t, i, j,
+):  # fmt: skip
     """Status (WALL, UNCERTAIN, FREE) of box (t, i, j) of `level`, cached in its window."""
-    s = slot(p, level, t, i, j)
-    if s >= 0 and p.status[s] >= 0:
-        return np.int64(p.status[s])
-    x = -p.extent_mm + (i + 0.5) * p.cell[level]
-    y = -p.extent_mm + (j + 0.5) * p.cell[level]
-    th = p.theta0_rad + (t + 0.5) * p.dth[level]
-    st = box_status(
-        p.field, p.offsets, p.finger_radius_mm, p.rho[level], p.delta_mm, p.exact[level], x, y, th
-    )
+    s = slot(win, keys, blocks, level, t, i, j)
+    if s >= 0 and status[s] >= 0:
+        return np.int64(status[s])
+    x = -g.extent_mm + (i + 0.5) * cell[level]
+    y = -g.extent_mm + (j + 0.5) * cell[level]
+    th = g.theta0_rad + (t + 0.5) * dth[level]
+    st = box_status(segments, values, done, g.lattice, offsets, g.finger_radius_mm, rho, level,
+                    g.delta_mm, exact[level], x, y, th)  # fmt: skip
     st = np.int64(st)
     if s >= 0:
-        p.status[s] = st
+        status[s] = st
     return st
 
 
 @numba.njit(cache=True)
-def final(p, lv, t, i, j):
+def final(
+    win, keys, blocks, status, split, segments, values, done, offsets, rho, exact, cell, dth,
+    g, lv, t, i, j,
+):  # fmt: skip
     """Status of box (lv, t, i, j), and whether it is a box of the partition's last level
     along its line (not split further)."""
-    s = slot(p, lv, t, i, j)
-    st = status_of(p, lv, t, i, j)
-    if st != 1 or lv >= p.finest:
+    s = slot(win, keys, blocks, lv, t, i, j)
+    if s >= 0 and status[s] >= 0:
+        st = np.int64(status[s])
+    else:
+        st = status_of(win, keys, blocks, status, segments, values, done, offsets, rho, exact,
+                       cell, dth, g, lv, t, i, j)  # fmt: skip
+    if st != 1 or lv >= g.finest:
         return st, True
-    return st, s < 0 or p.split[s] == 0
+    return st, s < 0 or split[s] == 0
+
+
+def final_of(p: PartitionArrays, lv: int, t: int, i: int, j: int) -> tuple[int, bool]:
+    """`final` of box (lv, t, i, j) for Python callers."""
+    return final(p.win, p.keys, p.blocks, p.status, p.split, p.segments, p.values, p.done,
+                 p.offsets, p.rho, p.exact, p.cell, p.dth, p.frame, lv, t, i, j)  # fmt: skip
 
 
 @numba.njit(cache=True, inline="always")
-def _known(p, lv, t, i, j):
+def known(win, keys, blocks, status, split, finest, lv, t, i, j):
     """(status, final) of box (lv, t, i, j) when already classified, else (-1, False)."""
-    s = slot(p, lv, t, i, j)
-    if s < 0 or p.status[s] < 0:
+    s = slot(win, keys, blocks, lv, t, i, j)
+    if s < 0 or status[s] < 0:
         return np.int64(-1), False
-    st = np.int64(p.status[s])
-    return st, st != 1 or lv >= p.finest or p.split[s] == 0
+    st = np.int64(status[s])
+    return st, st != 1 or lv >= finest or split[s] == 0
 
 
 @numba.njit(cache=True, inline="always")
-def _holder(p, m, tn, inb, jn):
+def holder(
+    win, keys, blocks, status, split, segments, values, done, offsets, rho, exact, cell, dth,
+    g, m, tn, inb, jn,
+):  # fmt: skip
     """(level, t, i, j) of the partition box at or above level m that holds box
     (m, tn, inb, jn) (an ancestor when a coarser box is not split along its line)."""
     start = m
-    for a in range(p.coarsest, m):
+    for a in range(g.coarsest, m):
         s = m - a
-        st, fin = _known(p, a, tn >> s, inb >> s, jn >> s)
+        st, fin = known(win, keys, blocks, status, split, g.finest, a, tn >> s, inb >> s,
+                         jn >> s)  # fmt: skip
         if st < 0:
-            st, fin = final(p, a, tn >> s, inb >> s, jn >> s)
+            st, fin = final(win, keys, blocks, status, split, segments, values, done, offsets,
+                            rho, exact, cell, dth, g, a, tn >> s, inb >> s, jn >> s)  # fmt: skip
         if fin:
             start = a
             break
@@ -174,8 +216,11 @@ def search(p, seeds, connect26, cap, mark, weighted):
     `weighted`: boxes reached through fewer uncertain boxes first (then outermost first).
     Returns (outcome, boxes (level, t, i, j, status), parent index per box, far box or -1).
     """
+    win, keys, blocks, status, split = p.win, p.keys, p.blocks, p.status, p.split
+    stamp, segments, values, done, offsets = p.stamp, p.segments, p.values, p.done, p.offsets
+    rho, exact, cell, dth, nth = p.rho, p.exact, p.cell, p.dth, p.nth
+    ucost, g = p.uncertain_cost, p.frame
     need = 1 if connect26 else 2
-    cell, stamp = p.cell, p.stamp
     rows = [(np.int64(0), np.int64(0), np.int64(0), np.int64(0), np.int64(0))]
     parent = [np.int64(0)]
     cost = [0.0]
@@ -188,24 +233,42 @@ def search(p, seeds, connect26, cap, mark, weighted):
     stack.pop()
     for n in range(seeds.shape[0]):
         lv, t, i, j = seeds[n, 0], seeds[n, 1], seeds[n, 2], seeds[n, 3]
-        s = slot(p, lv, t, i, j)
+        s = slot(win, keys, blocks, lv, t, i, j)
         if s >= 0 and stamp[s] == mark:
             continue
-        st = status_of(p, lv, t, i, j)
+        st = status_of(
+            win,
+            keys,
+            blocks,
+            status,
+            segments,
+            values,
+            done,
+            offsets,
+            rho,
+            exact,
+            cell,
+            dth,
+            g,
+            lv,
+            t,
+            i,
+            j,
+        )
         if st < need:
             continue
         if s >= 0:
             stamp[s] = mark
         rows.append((lv, t, i, j, st))
         parent.append(np.int64(-1))
-        cost.append(p.uncertain_cost[lv] if (weighted and st == 1) else 0.0)
-        x = -p.extent_mm + (i + 0.5) * cell[lv] - p.centre_x_mm
-        y = -p.extent_mm + (j + 0.5) * cell[lv] - p.centre_y_mm
+        cost.append(ucost[lv] if (weighted and st == 1) else 0.0)
+        x = -g.extent_mm + (i + 0.5) * cell[lv] - g.centre_x_mm
+        y = -g.extent_mm + (j + 0.5) * cell[lv] - g.centre_y_mm
         heapq.heappush(heap, (cost[-1] - np.hypot(x, y), np.int64(len(rows) - 1)))
     while len(heap) > 0:
         key, idx = heapq.heappop(heap)
         m, t, i, j, _ = rows[idx]
-        if cost[idx] - key >= p.far_reach_mm + cell[m]:
+        if cost[idx] - key >= g.far_reach_mm + cell[m]:
             return 1, _pack(rows), _pack_parent(parent), idx
         if len(rows) > cap:
             return 2, _pack(rows), _pack_parent(parent), np.int64(-1)
@@ -215,12 +278,52 @@ def search(p, seeds, connect26, cap, mark, weighted):
                     nz = (dt != 0) + (di != 0) + (dj != 0)
                     if nz == 0 or (not connect26 and nz > 1):
                         continue
-                    stack.append(_holder(p, m, (t + dt) % p.nth[m], i + di, j + dj))
+                    stack.append(
+                        holder(
+                            win,
+                            keys,
+                            blocks,
+                            status,
+                            split,
+                            segments,
+                            values,
+                            done,
+                            offsets,
+                            rho,
+                            exact,
+                            cell,
+                            dth,
+                            g,
+                            m,
+                            (t + dt) % nth[m],
+                            i + di,
+                            j + dj,
+                        )
+                    )
                     while len(stack) > 0:
                         lb, tb, ib, jb = stack.pop()
-                        st, fin = _known(p, lb, tb, ib, jb)
+                        st, fin = known(win, keys, blocks, status, split, g.finest, lb, tb, ib, jb)
                         if st < 0:
-                            st, fin = final(p, lb, tb, ib, jb)
+                            st, fin = final(
+                                win,
+                                keys,
+                                blocks,
+                                status,
+                                split,
+                                segments,
+                                values,
+                                done,
+                                offsets,
+                                rho,
+                                exact,
+                                cell,
+                                dth,
+                                g,
+                                lb,
+                                tb,
+                                ib,
+                                jb,
+                            )
                         if not fin:
                             # split: its children that touch the current box
                             for ca in range(2):
@@ -238,17 +341,17 @@ def search(p, seeds, connect26, cap, mark, weighted):
                             continue
                         if st < need:
                             continue
-                        s = slot(p, lb, tb, ib, jb)
+                        s = slot(win, keys, blocks, lb, tb, ib, jb)
                         if s >= 0:
                             if stamp[s] == mark:
                                 continue
                             stamp[s] = mark
                         rows.append((lb, tb, ib, jb, st))
                         parent.append(np.int64(idx))
-                        step = p.uncertain_cost[lb] if (weighted and st == 1) else 0.0
+                        step = ucost[lb] if (weighted and st == 1) else 0.0
                         cost.append(cost[idx] + step)
-                        x = -p.extent_mm + (ib + 0.5) * cell[lb] - p.centre_x_mm
-                        y = -p.extent_mm + (jb + 0.5) * cell[lb] - p.centre_y_mm
+                        x = -g.extent_mm + (ib + 0.5) * cell[lb] - g.centre_x_mm
+                        y = -g.extent_mm + (jb + 0.5) * cell[lb] - g.centre_y_mm
                         heapq.heappush(heap, (cost[-1] - np.hypot(x, y), np.int64(len(rows) - 1)))
     return 0, _pack(rows), _pack_parent(parent), np.int64(-1)
 
@@ -275,9 +378,10 @@ def _pack_parent(parent):
 @numba.njit(cache=True)
 def slots(p, boxes):
     """Storage index of each box (level, t, i, j), -1 when its block is not allocated."""
+    win, keys, blocks = p.win, p.keys, p.blocks
     out = np.empty(boxes.shape[0], dtype=np.int64)
     for n in range(boxes.shape[0]):
-        out[n] = slot(p, boxes[n, 0], boxes[n, 1], boxes[n, 2], boxes[n, 3])
+        out[n] = slot(win, keys, blocks, boxes[n, 0], boxes[n, 1], boxes[n, 2], boxes[n, 3])
     return out
 
 
@@ -285,64 +389,16 @@ def slots(p, boxes):
 def mark_split(p, boxes):
     """Flag boxes (level, t, i, j) as split when they and their children lie in their
     levels' windows; returns how many were new."""
+    win, keys, blocks, split = p.win, p.keys, p.blocks, p.split
     new = 0
     for n in range(boxes.shape[0]):
         lv, t, i, j = boxes[n, 0], boxes[n, 1], boxes[n, 2], boxes[n, 3]
-        s = slot(p, lv, t, i, j)
-        if s < 0 or slot(p, lv + 1, 2 * t, 2 * i, 2 * j) < 0:
+        s = slot(win, keys, blocks, lv, t, i, j)
+        if s < 0 or slot(win, keys, blocks, lv + 1, 2 * t, 2 * i, 2 * j) < 0:
             continue
-        if slot(p, lv + 1, 2 * t + 1, 2 * i + 1, 2 * j + 1) < 0:
+        if slot(win, keys, blocks, lv + 1, 2 * t + 1, 2 * i + 1, 2 * j + 1) < 0:
             continue
-        if p.split[s] == 0:
-            p.split[s] = 1
+        if split[s] == 0:
+            split[s] = 1
             new += 1
     return new
-
-
-@numba.njit(cache=True)
-def room(coarsest, finest):
-    """Most partition boxes that can touch one box (its faces, edges and corners split down
-    to the finest level): the rows and heap entries one expansion may add."""
-    d = finest - coarsest
-    return 6 * 4**d + 12 * 2**d + 8
-
-
-@numba.njit(cache=True)
-def touching(p, m, t, i, j, out, stack):
-    """Write to `out` (rows level, t, i, j, status) the partition boxes whose closures meet
-    box (m, t, i, j) (26 directions; a neighbour may be coarser or finer), in the order
-    `search` visits them; returns how many (at most `room`). `stack`: (`room`, 4) scratch."""
-    count = 0
-    for dt in range(-1, 2):
-        for di in range(-1, 2):
-            for dj in range(-1, 2):
-                if dt == 0 and di == 0 and dj == 0:
-                    continue
-                start, ts, is_, js = _holder(p, m, (t + dt) % p.nth[m], i + di, j + dj)
-                stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = start, ts, is_, js
-                depth = 1
-                while depth > 0:
-                    depth -= 1
-                    lb, tb = stack[depth, 0], stack[depth, 1]
-                    ib, jb = stack[depth, 2], stack[depth, 3]
-                    st, fin = _known(p, lb, tb, ib, jb)
-                    if st < 0:
-                        st, fin = final(p, lb, tb, ib, jb)
-                    if fin:
-                        out[count, 0], out[count, 1], out[count, 2] = lb, tb, ib
-                        out[count, 3], out[count, 4] = jb, st
-                        count += 1
-                        continue
-                    for ca in range(2):
-                        if (dt == 1 and ca == 1) or (dt == -1 and ca == 0):
-                            continue
-                        for cb in range(2):
-                            if (di == 1 and cb == 1) or (di == -1 and cb == 0):
-                                continue
-                            for cc in range(2):
-                                if (dj == 1 and cc == 1) or (dj == -1 and cc == 0):
-                                    continue
-                                stack[depth, 0], stack[depth, 1] = lb + 1, 2 * tb + ca
-                                stack[depth, 2], stack[depth, 3] = 2 * ib + cb, 2 * jb + cc
-                                depth += 1
-    return count

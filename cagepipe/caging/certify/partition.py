@@ -15,7 +15,7 @@ import numpy as np
 
 from cagepipe.caging.certify import block_table, kernels
 from cagepipe.caging.certify.field import Geometry, distance_field
-from cagepipe.caging.certify.kernels import BLOCK, PartitionArrays
+from cagepipe.caging.certify.kernels import BLOCK, Frame, PartitionArrays
 from cagepipe.caging.certify.levels import UNCERTAIN, WALL, Level
 from cagepipe.caging.cspace import Grid
 
@@ -202,18 +202,11 @@ class Partition:
 
     def arrays(self) -> PartitionArrays:
         """The partition as the kernels see it (its arrays as they are now)."""
-        g = self.geom
-        return PartitionArrays(
-            self.field,
-            g.offsets,
+        g, f = self.geom, self.field
+        frame = Frame(
+            f.frame,
             g.finger_radius_mm,
             self.delta_mm,
-            self.exact,
-            self.rho,
-            self.uncertain_cost,
-            self.cell,
-            self.dth,
-            self.nth,
             self.levels[0].extent_mm,
             self.levels[0].theta0_rad,
             self.coarsest,
@@ -221,20 +214,20 @@ class Partition:
             float(g.centre[0]),
             float(g.centre[1]),
             self.far_reach,
-            self.win,
-            *self.table,
-            self.status,
-            self.split,
-            self.stamp,
-            self.visit,
         )
+        keys, blocks = self.table
+        return PartitionArrays(
+            self.win, keys, blocks, self.status, self.split, self.stamp, self.visit,
+            f.segments, f.values, f.done, g.offsets, self.rho, self.exact, self.cell, self.dth,
+            self.nth, self.uncertain_cost, frame,
+        )  # fmt: skip
 
     def owner(self, q: np.ndarray) -> np.ndarray:
         """(level, t, i, j) of the partition box holding configuration q."""
         arrays = self.arrays()
         for m in range(self.coarsest, self.finest + 1):
             t, i, j = self.levels[m].box_of(q)
-            _, final = kernels.final(arrays, m, t, i, j)
+            _, final = kernels.final_of(arrays, m, t, i, j)
             if final:
                 return np.array([m, t, i, j], dtype=np.int64)
         raise AssertionError("unreachable")

@@ -5,9 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from cagepipe.caging.certify import sweep_kernels
-from cagepipe.caging.certify.kernels import room
 from cagepipe.caging.certify.partition import EXHAUSTED, Partition, Search
-from cagepipe.caging.certify.sweep_kernels import FULL, KeptSearch, heap_push
+from cagepipe.caging.certify.sweep_kernels import FULL, KeptSearch, heap_push, room
 
 
 class Sweep:

@@ -1,6 +1,6 @@
-"""The numba kernels of the kept search (`caging.certify.sweep`): go on with it, and repair it
-after boxes were cut out or split. The search's arrays are one structured argument
-(`KeptSearch`), beside the partition's (`kernels.PartitionArrays`)."""
+"""The numba kernels of the kept search (`caging.certify.sweep`): go on with it, repair it
+after boxes were cut out or split, and the boxes touching a box. The search's arrays are one
+structured argument (`KeptSearch`), beside the partition's (`kernels.PartitionArrays`)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from cagepipe.caging.certify.kernels import room, slot, status_of, touching
+from cagepipe.caging.certify.kernels import final, holder, known, slot, status_of
 
 FULL = 3  # `sweep` ran out of room in its arrays: grow them and call it again
 
@@ -42,6 +42,116 @@ class KeptSearch(NamedTuple):
     heap_key: np.ndarray
     heap_row: np.ndarray
     state: np.ndarray
+
+
+@numba.njit(cache=True)
+def room(coarsest, finest):
+    """Most partition boxes that can touch one box (its faces, edges and corners split down
+    to the finest level): the rows and heap entries one expansion may add."""
+    d = finest - coarsest
+    return 6 * 4**d + 12 * 2**d + 8
+
+
+@numba.njit(cache=True)
+def touching(
+    win,
+    keys,
+    blocks,
+    status,
+    split,
+    segments,
+    values,
+    done,
+    offsets,
+    rho,
+    exact,
+    cell,
+    dth,
+    nth,
+    g,
+    m,
+    t,
+    i,
+    j,
+    out,
+    stack,
+):
+    """Write to `out` (rows level, t, i, j, status) the partition boxes whose closures meet
+    box (m, t, i, j) (26 directions; a neighbour may be coarser or finer), in the order
+    `search` visits them; returns how many (at most `room`). `stack`: (`room`, 4) scratch.
+    The partition's arrays come one by one (`PartitionArrays`), its scalars as `g`."""
+    count = 0
+    for dt in range(-1, 2):
+        for di in range(-1, 2):
+            for dj in range(-1, 2):
+                if dt == 0 and di == 0 and dj == 0:
+                    continue
+                start, ts, is_, js = holder(
+                    win,
+                    keys,
+                    blocks,
+                    status,
+                    split,
+                    segments,
+                    values,
+                    done,
+                    offsets,
+                    rho,
+                    exact,
+                    cell,
+                    dth,
+                    g,
+                    m,
+                    (t + dt) % nth[m],
+                    i + di,
+                    j + dj,
+                )
+                stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = start, ts, is_, js
+                depth = 1
+                while depth > 0:
+                    depth -= 1
+                    lb, tb = stack[depth, 0], stack[depth, 1]
+                    ib, jb = stack[depth, 2], stack[depth, 3]
+                    st, fin = known(win, keys, blocks, status, split, g.finest, lb, tb, ib, jb)
+                    if st < 0:
+                        st, fin = final(
+                            win,
+                            keys,
+                            blocks,
+                            status,
+                            split,
+                            segments,
+                            values,
+                            done,
+                            offsets,
+                            rho,
+                            exact,
+                            cell,
+                            dth,
+                            g,
+                            lb,
+                            tb,
+                            ib,
+                            jb,
+                        )
+                    if fin:
+                        out[count, 0], out[count, 1], out[count, 2] = lb, tb, ib
+                        out[count, 3], out[count, 4] = jb, st
+                        count += 1
+                        continue
+                    for ca in range(2):
+                        if (dt == 1 and ca == 1) or (dt == -1 and ca == 0):
+                            continue
+                        for cb in range(2):
+                            if (di == 1 and cb == 1) or (di == -1 and cb == 0):
+                                continue
+                            for cc in range(2):
+                                if (dj == 1 and cc == 1) or (dj == -1 and cc == 0):
+                                    continue
+                                stack[depth, 0], stack[depth, 1] = lb + 1, 2 * tb + ca
+                                stack[depth, 2], stack[depth, 3] = 2 * ib + cb, 2 * jb + cc
+                                depth += 1
+    return count
 
 
 @numba.njit(cache=True, inline="always")
@@ -93,28 +203,50 @@ def sweep(p, k, seeds, cap):
     order: fewest uncertain boxes, then outermost first); k.state[2] counts the alive rows.
     A row that meets a box cut out for the round (visit -1) is flagged `waiting`.
     Returns (outcome, far row or -1); FULL when the arrays lack room (nothing lost)."""
+    win, keys, blocks, status, split = p.win, p.keys, p.blocks, p.status, p.split
+    visit, segments, values, done, offsets = p.visit, p.segments, p.values, p.done, p.offsets
+    rho, exact, cell, dth, nth = p.rho, p.exact, p.cell, p.dth, p.nth
+    ucost, g = p.uncertain_cost, p.frame
     rows, parent, cost, alive, waiting = k.rows, k.parent, k.cost, k.alive, k.waiting
-    heap_key, heap_row, visit = k.heap_key, k.heap_row, p.visit
+    heap_key, heap_row = k.heap_key, k.heap_row
     n, hn, count = k.state[0], k.state[1], k.state[2]
     for s in range(seeds.shape[0]):
         lv, t, i, j = seeds[s, 0], seeds[s, 1], seeds[s, 2], seeds[s, 3]
-        sl = slot(p, lv, t, i, j)
+        sl = slot(win, keys, blocks, lv, t, i, j)
         if (sl >= 0 and visit[sl] != 0) or n + 1 > rows.shape[0]:
             continue
-        st = status_of(p, lv, t, i, j)
+        st = status_of(
+            win,
+            keys,
+            blocks,
+            status,
+            segments,
+            values,
+            done,
+            offsets,
+            rho,
+            exact,
+            cell,
+            dth,
+            g,
+            lv,
+            t,
+            i,
+            j,
+        )
         if st < 1:
             continue
         rows[n, 0], rows[n, 1], rows[n, 2], rows[n, 3], rows[n, 4] = lv, t, i, j, st
         parent[n], alive[n], waiting[n] = -1, True, False
-        cost[n] = p.uncertain_cost[lv] if st == 1 else 0.0
+        cost[n] = ucost[lv] if st == 1 else 0.0
         if sl >= 0:
             visit[sl] = n + 1
-        x = -p.extent_mm + (i + 0.5) * p.cell[lv] - p.centre_x_mm
-        y = -p.extent_mm + (j + 0.5) * p.cell[lv] - p.centre_y_mm
+        x = -g.extent_mm + (i + 0.5) * cell[lv] - g.centre_x_mm
+        y = -g.extent_mm + (j + 0.5) * cell[lv] - g.centre_y_mm
         hn = heap_push(heap_key, heap_row, hn, cost[n] - np.hypot(x, y), np.int64(n))
         n += 1
         count += 1
-    most = room(p.coarsest, p.finest)
+    most = room(g.coarsest, g.finest)
     found = np.empty((most, 5), dtype=np.int64)
     stack = np.empty((most, 4), dtype=np.int64)
     outcome, far = 0, np.int64(-1)
@@ -126,18 +258,42 @@ def sweep(p, k, seeds, cap):
         if not alive[idx]:
             continue
         m, t, i, j = rows[idx, 0], rows[idx, 1], rows[idx, 2], rows[idx, 3]
-        if cost[idx] - key >= p.far_reach_mm + p.cell[m]:
+        if cost[idx] - key >= g.far_reach_mm + cell[m]:
             outcome, far = 1, idx
             break
         if count > cap:
             hn = heap_push(heap_key, heap_row, hn, key, idx)
             outcome = 2
             break
-        for f in range(touching(p, m, t, i, j, found, stack)):
+        for f in range(
+            touching(
+                win,
+                keys,
+                blocks,
+                status,
+                split,
+                segments,
+                values,
+                done,
+                offsets,
+                rho,
+                exact,
+                cell,
+                dth,
+                nth,
+                g,
+                m,
+                t,
+                i,
+                j,
+                found,
+                stack,
+            )
+        ):
             lb, tb, ib, jb, st = found[f, 0], found[f, 1], found[f, 2], found[f, 3], found[f, 4]
             if st < 1:
                 continue
-            sl = slot(p, lb, tb, ib, jb)
+            sl = slot(win, keys, blocks, lb, tb, ib, jb)
             if sl >= 0:
                 if visit[sl] == -1:
                     waiting[idx] = True
@@ -146,9 +302,9 @@ def sweep(p, k, seeds, cap):
                 visit[sl] = n + 1
             rows[n, 0], rows[n, 1], rows[n, 2], rows[n, 3], rows[n, 4] = lb, tb, ib, jb, st
             parent[n], alive[n], waiting[n] = idx, True, False
-            cost[n] = cost[idx] + (p.uncertain_cost[lb] if st == 1 else 0.0)
-            x = -p.extent_mm + (ib + 0.5) * p.cell[lb] - p.centre_x_mm
-            y = -p.extent_mm + (jb + 0.5) * p.cell[lb] - p.centre_y_mm
+            cost[n] = cost[idx] + (ucost[lb] if st == 1 else 0.0)
+            x = -g.extent_mm + (ib + 0.5) * cell[lb] - g.centre_x_mm
+            y = -g.extent_mm + (jb + 0.5) * cell[lb] - g.centre_y_mm
             hn = heap_push(heap_key, heap_row, hn, cost[n] - np.hypot(x, y), np.int64(n))
             n += 1
             count += 1
@@ -163,16 +319,20 @@ def repair(p, k, cut, any_status, splits):
     boxes split since (no longer partition boxes), and every row reached through a dropped
     one; the kept rows that touch a dropped box are pushed on the heap again (expanded
     again, they find what replaced it). Returns the slots cut out."""
-    rows, parent, cost, alive, visit = k.rows, k.parent, k.cost, k.alive, p.visit
+    win, keys, blocks, status, split = p.win, p.keys, p.blocks, p.status, p.split
+    visit, segments, values, done, offsets = p.visit, p.segments, p.values, p.done, p.offsets
+    rho, exact, cell, dth, nth = p.rho, p.exact, p.cell, p.dth, p.nth
+    g = p.frame
+    rows, parent, cost, alive = k.rows, k.parent, k.cost, k.alive
     n, hn = k.state[0], k.state[1]
     dropped = np.zeros(n, dtype=np.bool_)
     blocked = [np.int64(0) for _ in range(0)]
     first = n
     for c in range(cut.shape[0]):
-        sl = slot(p, cut[c, 0], cut[c, 1], cut[c, 2], cut[c, 3])
+        sl = slot(win, keys, blocks, cut[c, 0], cut[c, 1], cut[c, 2], cut[c, 3])
         if sl < 0 or visit[sl] == -1:
             continue
-        if not any_status and (p.status[sl] == 0 or p.status[sl] == 2):
+        if not any_status and (status[sl] == 0 or status[sl] == 2):
             continue
         if visit[sl] > 0:
             dropped[visit[sl] - 1] = True
@@ -181,10 +341,10 @@ def repair(p, k, cut, any_status, splits):
         blocked.append(sl)
     if splits:
         for r in range(n):
-            if not alive[r] or rows[r, 4] != 1 or rows[r, 0] >= p.finest:
+            if not alive[r] or rows[r, 4] != 1 or rows[r, 0] >= g.finest:
                 continue
-            sl = slot(p, rows[r, 0], rows[r, 1], rows[r, 2], rows[r, 3])
-            if sl >= 0 and p.split[sl] != 0:
+            sl = slot(win, keys, blocks, rows[r, 0], rows[r, 1], rows[r, 2], rows[r, 3])
+            if sl >= 0 and split[sl] != 0:
                 dropped[r] = True
                 first = min(first, r)
     for r in range(first, n):
@@ -195,27 +355,51 @@ def repair(p, k, cut, any_status, splits):
             continue
         alive[r] = False
         k.state[2] -= 1
-        sl = slot(p, rows[r, 0], rows[r, 1], rows[r, 2], rows[r, 3])
+        sl = slot(win, keys, blocks, rows[r, 0], rows[r, 1], rows[r, 2], rows[r, 3])
         if sl >= 0 and visit[sl] == r + 1:
             visit[sl] = 0
     queued = np.zeros(n, dtype=np.bool_)
-    most = room(p.coarsest, p.finest)
+    most = room(g.coarsest, g.finest)
     found = np.empty((most, 5), dtype=np.int64)
     stack = np.empty((most, 4), dtype=np.int64)
     for d in range(first, n):
         if not dropped[d]:
             continue
-        for f in range(touching(p, rows[d, 0], rows[d, 1], rows[d, 2], rows[d, 3], found, stack)):
+        for f in range(
+            touching(
+                win,
+                keys,
+                blocks,
+                status,
+                split,
+                segments,
+                values,
+                done,
+                offsets,
+                rho,
+                exact,
+                cell,
+                dth,
+                nth,
+                g,
+                rows[d, 0],
+                rows[d, 1],
+                rows[d, 2],
+                rows[d, 3],
+                found,
+                stack,
+            )
+        ):
             lb, tb, ib, jb = found[f, 0], found[f, 1], found[f, 2], found[f, 3]
-            sl = slot(p, lb, tb, ib, jb)
+            sl = slot(win, keys, blocks, lb, tb, ib, jb)
             if sl < 0 or visit[sl] <= 0:
                 continue
             r = visit[sl] - 1
             if not alive[r] or queued[r] or hn >= k.heap_key.shape[0]:
                 continue
             queued[r] = True
-            x = -p.extent_mm + (ib + 0.5) * p.cell[lb] - p.centre_x_mm
-            y = -p.extent_mm + (jb + 0.5) * p.cell[lb] - p.centre_y_mm
+            x = -g.extent_mm + (ib + 0.5) * cell[lb] - g.centre_x_mm
+            y = -g.extent_mm + (jb + 0.5) * cell[lb] - g.centre_y_mm
             hn = heap_push(k.heap_key, k.heap_row, hn, cost[r] - np.hypot(x, y), np.int64(r))
     k.state[1] = hn
     out = np.empty(len(blocked), dtype=np.int64)
