@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from cagepipe.geometry.formation import Hand
+from cagepipe.physics.outcome import FAILURES
 from cagepipe.physics.pick import PhysicsSettings
 from cagepipe.robustness.objects import object_set
 from cagepipe.robustness.scoring import score_physics
@@ -46,17 +47,23 @@ def draw_pairs(n: int, mpeg7_dir: Path, seed: int = 0):
     return objects, index, poses, pregrasps
 
 
-def physics_outcomes(objects, index, poses, pregrasps) -> np.ndarray:
-    """(n,) bool: the MuJoCo pick lifted and held the object."""
+def physics_outcomes(objects, index, poses, pregrasps) -> dict[str, np.ndarray]:
+    """Per pair: held (the MuJoCo pick lifted and held the object), failure (FAILURES
+    index, -1 when held), fingers in contact when the squeeze ends, turn in the hand (deg)."""
     hand = Hand()
-    out = np.zeros(len(index), bool)
-    for i in range(len(index)):
+    n = len(index)
+    out = {"held": np.zeros(n, bool), "failure": np.full(n, -1), "contacts": np.zeros(n, int),
+           "turned_deg": np.zeros(n)}  # fmt: skip
+    for i in range(n):
         obj = objects[index[i]]
         settings = PhysicsSettings(object_height_mm=obj.height_mm)
         truth = obj.polygon.transformed(*poses[i])
         o = score_physics(truth, settings.hand_model(hand), pregrasps[i, :3], pregrasps[i, 3],
                           hand.width_min_mm, settings)  # fmt: skip
-        out[i] = o.lifted and o.held
+        out["held"][i] = o.lifted and o.held
+        out["failure"][i] = -1 if o.failure is None else FAILURES.index(o.failure)
+        out["contacts"][i] = o.fingers_in_contact
+        out["turned_deg"][i] = o.turned_in_hand_deg
     return out
 
 
@@ -68,12 +75,13 @@ def main() -> None:
     args = ap.parse_args()
     objects, index, poses, pregrasps = draw_pairs(args.pairs, args.mpeg7_dir)
     if args.cache.exists() and len(np.load(args.cache)["held"]) == args.pairs:
-        held = np.load(args.cache)["held"]
+        physics = dict(np.load(args.cache))
     else:
         t0 = time.perf_counter()
-        held = physics_outcomes(objects, index, poses, pregrasps)
+        physics = physics_outcomes(objects, index, poses, pregrasps)
         print(f"MuJoCo: {args.pairs} picks in {time.perf_counter() - t0:.0f} s")
-        np.savez(args.cache, held=held)
+        np.savez(args.cache, **physics)
+    held = physics["held"]
     from cagepipe.grasp.outcome_model import predict
 
     hand = Hand()

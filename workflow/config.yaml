@@ -88,6 +88,8 @@ plan:
   chance_confirm: 96
   chance_control_mm: 0.0  # the arm's control error the chance plan's samples carry
   chance_control_deg: 0.0
+  chance_physics_candidates: 4  # MuJoCo check of the best-ranked candidates (0: off)
+  chance_physics_samples: 8
 certify:
   delta_mm: null  # no tolerance; 0.05 (mm) makes plans δ-robust, at minutes on some captures
 capture:
@@ -114,6 +116,8 @@ robustness:
   min_success: 0.9
   chance_samples: 32
   chance_confirm: 96
+  chance_physics_candidates: 4
+  chance_physics_samples: 8
   control_error_mm: 2.0
   control_error_deg: 2.0
   pose_jitter_mm: 10.0

@@ -127,16 +127,21 @@ def _shown(value: object) -> str:
 def _chance(args: argparse.Namespace, polygon, certified, options):
     """`plan --chance [MM]`: the certified plan with the chance plan on top (`grasp.chance`)."""
     from cagepipe.errors import PlanError
+    from cagepipe.files import read_json
     from cagepipe.grasp.chance import plan_chance
     from cagepipe.grasp.chance_file import ChancePlanFile, certified_pregrasps, error_model
+    from cagepipe.physics.pick import PhysicsSettings
 
     try:
         bound = None if args.chance == "file" else float(args.chance)
     except ValueError:
         raise PlanError(f"--chance takes a bound in mm, got {args.chance!r}") from None
     model = error_model(args.polygon, bound)
+    height = (read_json(args.polygon).get("pose") or {}).get("height_mm")
+    height = height or PhysicsSettings().object_height_mm
     chance = plan_chance(polygon, certified.maps.hand, **model, options=options.chance,
-                         certified_pregrasps=certified_pregrasps(certified))  # fmt: skip
+                         certified_pregrasps=certified_pregrasps(certified),
+                         physics=PhysicsSettings(object_height_mm=float(height)))  # fmt: skip
     return ChancePlanFile(certified, chance)
 
 

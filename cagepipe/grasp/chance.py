@@ -28,7 +28,10 @@ import shapely
 from cagepipe.errors import PlanError
 from cagepipe.geometry.formation import Hand
 from cagepipe.geometry.polygon import Polygon
+from cagepipe.grasp import physics_check
 from cagepipe.grasp.outcome_model import predict
+from cagepipe.grasp.physics_check import PhysicsCheck
+from cagepipe.physics.pick import PhysicsSettings
 from cagepipe.sensing.outline_samples import OutlineSamples, SamplerSettings, sample_outlines
 from cagepipe.stats import wilson
 
@@ -39,6 +42,10 @@ WIDE = "wide descent"
 CHANCE_SAMPLES_MAX = 10_000
 """Most outline samples a chance estimate takes (ranking or confirming): 10⁴ put the Wilson
 interval within ±1 %; each sample is a caging test per candidate, so more would run for days."""
+
+
+PHYSICS_CHECK_MAX = 100
+"""Most candidates, or samples per candidate, the MuJoCo check takes (a pick is ~0.1 s)."""
 
 
 @dataclass(frozen=True)
@@ -61,6 +68,10 @@ class ChanceOptions:
     control_xy_mm, control_theta_deg : float
         Bounds of the arm's uniform control error in x and y, and in θ, that every sample
         also carries (config plan.chance_control_mm, plan.chance_control_deg; 0: exact).
+    physics_candidates, physics_samples : int
+        The MuJoCo check of the choice (`grasp.physics_check`): best-ranked candidates
+        checked (0: none) and ranking samples each is simulated on (config
+        plan.chance_physics_candidates, plan.chance_physics_samples).
     """
 
     min_success: float = 0.9
@@ -71,6 +82,8 @@ class ChanceOptions:
     seed: int = 0
     control_xy_mm: float = 0.0
     control_theta_deg: float = 0.0
+    physics_candidates: int = 0
+    physics_samples: int = 8
 
     def __post_init__(self) -> None:
         if not 0 <= self.min_success <= 1:
@@ -78,6 +91,14 @@ class ChanceOptions:
         for key, n in (("chance_samples", self.samples), ("chance_confirm", self.confirm_samples)):
             if not 1 <= n <= CHANCE_SAMPLES_MAX:
                 raise PlanError(f"plan.{key} = {n} is out of range; valid: 1..{CHANCE_SAMPLES_MAX}")
+        for key, n, low in (
+            ("chance_physics_candidates", self.physics_candidates, 0),
+            ("chance_physics_samples", self.physics_samples, 1),
+        ):
+            if not low <= n <= PHYSICS_CHECK_MAX:
+                raise PlanError(
+                    f"plan.{key} = {n} is out of range; valid: {low}..{PHYSICS_CHECK_MAX}"
+                )
         if self.n_orientations < 1:
             raise PlanError(f"wide descents' orientations must be >= 1, got {self.n_orientations}")
         if not self.opening_step_mm > 0:
@@ -124,6 +145,9 @@ class ChancePlan:
         The error model of the samples and the outcome model.
     n_candidates : int
     elapsed_ms : float
+    physics_held, physics_picks : int
+        MuJoCo picks of the chosen candidate on ranking samples that held, and how many were
+        simulated (`grasp.physics_check`; 0 and 0 without the check).
     """
 
     accepted: bool
@@ -138,6 +162,8 @@ class ChancePlan:
     rests_on: str
     n_candidates: int
     elapsed_ms: float
+    physics_held: int = 0
+    physics_picks: int = 0
 
     def to_json(self) -> dict:
         """The plan file's ``chance`` block."""
@@ -157,6 +183,7 @@ class ChancePlan:
             "samples": self.samples,
             "rests_on": self.rests_on,
             "candidates": self.n_candidates,
+            "physics_check": {"held": self.physics_held, "picks": self.physics_picks},
             "elapsed_ms": round(self.elapsed_ms, 3),
         }
 
@@ -191,17 +218,23 @@ def plan_chance(
     certified_pregrasps: np.ndarray | None = None,
     options: ChanceOptions | None = None,
     sampler: SamplerSettings | None = None,
+    physics: PhysicsSettings | None = None,
 ) -> ChancePlan:
     """Plan on the perceived `polygon` (table frame) by estimated success (module docstring).
 
     `certified_pregrasps` : (P, 4) (x_mm, y_mm, θ_rad, width_mm) of the proven cages, table
     frame (none: wide descents only). The error model is `covariance_mm2` (per vertex) when
-    given, otherwise `bound_mm` (`sensing.outline_samples.sample_outlines`).
+    given, otherwise `bound_mm` (`sensing.outline_samples.sample_outlines`). With `physics`
+    and `options.physics_candidates`, the leading candidates are simulated in MuJoCo
+    (`grasp.physics_check`), and a plan whose choice slipped there is refused.
     """
     opt = options or ChanceOptions()
     if hand.square:
         raise PlanError("the chance planner's outcome model is for the one-actuator hand only")
     t0 = time.perf_counter()
+    check = None
+    if physics is not None and opt.physics_candidates:
+        check = PhysicsCheck(opt.physics_candidates, opt.physics_samples, physics)
     certified = np.empty((0, 4)) if certified_pregrasps is None else certified_pregrasps
     candidates = np.vstack([np.asarray(certified, float).reshape(-1, 4),
                             wide_candidates(polygon, hand, opt)])  # fmt: skip
@@ -214,30 +247,39 @@ def plan_chance(
     wins = held.sum(axis=1)
     clearance = _clearance_mm(polygon, hand, candidates)
     order = np.lexsort(([k != CERTIFIED for k in kinds], -np.round(clearance, 6), -wins))
-    best = int(order[0])
+    best, mj_held, mj_picks = int(order[0]), 0, 0
+    if check is not None:
+        best, mj_held, mj_picks = physics_check.choose(
+            order, candidates, held, ranking.outlines, hand, check
+        )
     confirm = sample_outlines(polygon, opt.confirm_samples, **draw, seed=rng)
     _, ok = predict(list(confirm.outlines), hand, candidates[best : best + 1])
     k, n = int(ok.sum()), opt.confirm_samples
     low, high = (float(v) for v in wilson(k, n))
-    rests_on = _rests_on(ranking, opt)
-    accepted = low >= opt.min_success
+    rests_on = _rests_on(ranking, opt, check)
+    slipped = mj_held < mj_picks
+    accepted = low >= opt.min_success and not slipped
+    physics = f", MuJoCo held {mj_held}/{mj_picks}" if mj_picks else ""
     estimate = (
         f"estimated success {k}/{n} = {k / n:.2f} (95 % interval {low:.2f}–{high:.2f}) over "
         f"fresh outline samples for the best of {len(candidates)} candidates ({kinds[best]}, "
-        f"{wins[best]}/{opt.samples} on the ranking samples)"
+        f"{wins[best]}/{opt.samples} on the ranking samples{physics})"
     )
-    reason = estimate if accepted else (
-        f"refused: {estimate}; the interval's lower end is below min_success = "
-        f"{opt.min_success:g}"
-    )  # fmt: skip
+    if accepted:
+        reason = estimate
+    elif slipped:
+        reason = f"refused: {estimate}; it slipped in MuJoCo on a sample"
+    else:
+        reason = (f"refused: {estimate}; the interval's lower end is below min_success = "
+                  f"{opt.min_success:g}")  # fmt: skip
     return ChancePlan(
         accepted, reason, tuple(float(v) for v in candidates[best]), kinds[best], k / n,
         (low, high), n, float(wins[best] / opt.samples), opt.samples, rests_on,
-        len(candidates), (time.perf_counter() - t0) * 1e3,
+        len(candidates), (time.perf_counter() - t0) * 1e3, mj_held, mj_picks,
     )  # fmt: skip
 
 
-def _rests_on(samples: OutlineSamples, options: ChanceOptions) -> str:
+def _rests_on(samples: OutlineSamples, options: ChanceOptions, check: PhysicsCheck | None) -> str:
     control = (
         f", control error ±{options.control_xy_mm:g} mm, ±{options.control_theta_deg:g}°"
         if options.control_xy_mm or options.control_theta_deg
@@ -246,4 +288,7 @@ def _rests_on(samples: OutlineSamples, options: ChanceOptions) -> str:
     return (
         f"outline samples (Gaussian boundary perturbation model, {samples.rests_on}{control}) "
         f"scored by the geometric squeeze model (grasp.outcome_model)"
-    )
+        + (f"; the choice among the {check.candidates} best checked in MuJoCo on up to "
+           f"{check.samples} ranking samples (grasp.physics_check)"
+           if check is not None else "")
+    )  # fmt: skip

@@ -30,6 +30,8 @@ class PlanOptions:
         (`caging.certify`) and take the largest certified margin (`grasp.certified`).
     min_success, chance_samples, chance_confirm : float, int, int
         `plan --chance`: acceptance level and sample counts (`grasp.chance.ChanceOptions`).
+    chance_control_mm, chance_control_deg, chance_physics_candidates, chance_physics_samples
+        Its samples' control error and its MuJoCo check (`grasp.chance.ChanceOptions`).
     """
 
     hand: Hand = field(default_factory=Hand)
@@ -42,6 +44,8 @@ class PlanOptions:
     chance_confirm: int = 96
     chance_control_mm: float = 0.0
     chance_control_deg: float = 0.0
+    chance_physics_candidates: int = 4
+    chance_physics_samples: int = 8
 
     def __post_init__(self) -> None:
         require(self.width_step_mm > 0, "plan.width_step_mm", self.width_step_mm, "> 0 mm")
@@ -55,4 +59,6 @@ class PlanOptions:
         """The chance planner's options of `plan --chance`."""
         return ChanceOptions(self.min_success, self.chance_samples, self.chance_confirm,
                              control_xy_mm=self.chance_control_mm,
-                             control_theta_deg=self.chance_control_deg)  # fmt: skip
+                             control_theta_deg=self.chance_control_deg,
+                             physics_candidates=self.chance_physics_candidates,
+                             physics_samples=self.chance_physics_samples)  # fmt: skip

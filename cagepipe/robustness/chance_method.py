@@ -30,16 +30,23 @@ COLUMNS = ("chance_success", "chance_low", "chance_high", "chance_kind", "observ
 
 
 def plan_method(
-    polygon: Polygon, bound_mm: float, hand: Hand, optimal: Plan | str, options: ChanceOptions
+    polygon: Polygon,
+    bound_mm: float,
+    height_mm: float,
+    hand: Hand,
+    optimal: Plan | str,
+    options: ChanceOptions,
 ) -> ChancePlan:
-    """The chance plan on `polygon` with error bound `bound_mm` (0 when NaN: one frame)."""
+    """The chance plan on `polygon` with error bound `bound_mm` (0 when NaN: one frame), its
+    MuJoCo check with an object `height_mm` tall."""
     pregrasps = certified_pregrasps(optimal)
     if not isinstance(optimal, str) and optimal.verdict == PLANNED:
         pregrasps = np.vstack([np.r_[optimal.pregrasp_mm_rad(), optimal.pregrasp_width_mm],
                                pregrasps])  # fmt: skip
     bound = float(bound_mm) if np.isfinite(bound_mm) else 0.0
+    physics = PhysicsSettings(object_height_mm=float(height_mm))
     return plan_chance(polygon, hand, bound_mm=bound, certified_pregrasps=pregrasps,
-                       options=options)  # fmt: skip
+                       options=options, physics=physics)  # fmt: skip
 
 
 def observed_success(

@@ -35,12 +35,14 @@ from cagepipe.robustness.wide import widest_opening
 
 @dataclass(frozen=True, eq=False)
 class Seen:
-    """What the methods plan on: a polygon (None: nothing perceived), its bound, the figures."""
+    """What the methods plan on: a polygon (None: nothing perceived), its bound, the figures,
+    and the object's height (perceived; mm)."""
 
     polygon: Polygon | None
     bound_mm: float
     reason: str
     figures: dict
+    height_mm: float = 30.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -130,7 +132,8 @@ def _robust_grasp(plan: RobustPlan | str) -> PlannedGrasp:
 
 def _chance_grasp(seen: Seen, hand: Hand, optimal, options: ChanceOptions) -> PlannedGrasp:
     """caging_chance (`robustness.chance_method`): accepted on its Wilson lower bound."""
-    c = chance_method.plan_method(seen.polygon, seen.bound_mm, hand, optimal, options)
+    c = chance_method.plan_method(seen.polygon, seen.bound_mm, seen.height_mm, hand, optimal,
+                                  options)  # fmt: skip
     ms = c.elapsed_ms + (0.0 if isinstance(optimal, str) else optimal.elapsed_ms["total"])
     x, y, theta, width = c.pregrasp
     reason = "" if c.accepted else c.reason

@@ -81,6 +81,8 @@ class RobustnessOptions:
         Bootstrap resamples of the object-clustered intervals.
     min_success, chance_samples, chance_confirm : float, int, int
         caging_chance's acceptance level and sample counts (`grasp.chance.ChanceOptions`).
+    chance_physics_candidates, chance_physics_samples : int
+        caging_chance's MuJoCo check of its choice (`grasp.physics_check`; 0 candidates: off).
     """
 
     CONFIG_KEYS: ClassVar[dict[str, str]] = {
@@ -119,6 +121,8 @@ class RobustnessOptions:
     min_success: float = 0.9
     chance_samples: int = 32
     chance_confirm: int = 96
+    chance_physics_candidates: int = 4
+    chance_physics_samples: int = 8
 
     def __post_init__(self) -> None:
         r = "robustness"
@@ -183,7 +187,8 @@ class RobustnessOptions:
     def chance(self) -> ChanceOptions:
         """caging_chance's planner options (the experiment's seed; execution exact)."""
         return ChanceOptions(self.min_success, self.chance_samples, self.chance_confirm,
-                             seed=self.seed)  # fmt: skip
+                             seed=self.seed, physics_candidates=self.chance_physics_candidates,
+                             physics_samples=self.chance_physics_samples)  # fmt: skip
 
     @property
     def chance_controlled(self) -> ChanceOptions:

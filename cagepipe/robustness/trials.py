@@ -88,7 +88,7 @@ class TrialRecord:
 
 def _see(obj, pose, truth, condition: Condition, seed: int, options) -> Seen:
     if condition.noise is None:
-        return Seen(truth, 0.0, "", {})
+        return Seen(truth, 0.0, "", {}, obj.height_mm)
     t0 = time.perf_counter()
     capture = simulate_capture(
         obj.polygon,
@@ -118,7 +118,7 @@ def _see(obj, pose, truth, condition: Condition, seed: int, options) -> Seen:
         "boundary_error_mm": boundary_error_mm(seen.polygon, truth),
         "error_bound_mm": bound,
     }
-    return Seen(seen.polygon, bound, "", figures)
+    return Seen(seen.polygon, bound, "", figures, float(seen.height_mm))
 
 
 def run_object(

@@ -179,6 +179,16 @@ properties:
       samples: {description: K, the samples candidates were ranked on, type: integer, minimum: 1}
       rests_on: {description: the error model and the outcome model, type: string}
       candidates: {type: integer, minimum: 1}
+      physics_check:
+        description: >-
+          MuJoCo picks of the chosen candidate on ranking samples that held, and how many were
+          simulated (grasp.physics_check; 0 of 0 without the check)
+        type: object
+        required: [held, picks]
+        additionalProperties: false
+        properties:
+          held: {type: integer, minimum: 0}
+          picks: {type: integer, minimum: 0}
       elapsed_ms: {type: number}
       certified_verdict: {enum: [planned, rejected]}
       certified_reason: {type: string}

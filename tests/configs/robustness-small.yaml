@@ -1,6 +1,6 @@
 # A tiny robustness experiment for the tests: two demo objects and one MPEG-7 shape, one capture
 # per noise level (0x, 1x) of 5 frames, a coarse C-space, coarse width and antipodal steps and few
-# chance samples.
+# chance samples, and a MuJoCo check of one candidate on two samples.
 #   snakemake --configfile tests/configs/robustness-small.yaml --cores 2 robustness
 grid:
   ntheta_boxes: 72
@@ -18,3 +18,5 @@ robustness:
   frames: 5
   chance_samples: 8
   chance_confirm: 24
+  chance_physics_candidates: 1
+  chance_physics_samples: 2

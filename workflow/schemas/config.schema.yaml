@@ -293,6 +293,20 @@ properties:
         type: number
         minimum: 0
         default: 0.0
+      chance_physics_candidates:
+        description: >-
+          `plan --chance` simulates this many of its best-ranked candidates in MuJoCo and
+          takes the first that holds on all its checked samples (0: no check)
+        type: integer
+        minimum: 0
+        maximum: 100
+        default: 4
+      chance_physics_samples:
+        description: ranking samples each checked candidate is simulated on
+        type: integer
+        minimum: 1
+        maximum: 100
+        default: 8
   certify:
     description: certification where a verdict drives a robot (plans, cage --certify)
     type: object
@@ -604,6 +618,20 @@ properties:
         minimum: 1
         maximum: 10000
         default: 96
+      chance_physics_candidates:
+        description: >-
+          caging_chance simulates this many of its best-ranked candidates in MuJoCo and takes
+          the first that holds on all its checked samples (0: no check)
+        type: integer
+        minimum: 0
+        maximum: 100
+        default: 4
+      chance_physics_samples:
+        description: ranking samples each checked candidate is simulated on
+        type: integer
+        minimum: 1
+        maximum: 100
+        default: 8
       control_error_mm:
         description: bound of the uniform control error in x and in y of the combined condition
         type: number

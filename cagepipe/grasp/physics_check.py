@@ -1,0 +1,85 @@
+"""MuJoCo check of the chance planner's leading candidates on outline samples.
+
+The geometric outcome model (`grasp.outcome_model`) missed no hold of the MuJoCo pick on
+2000 pairs, but it calls held some squeezes that slip in MuJoCo: the object turns between two
+poles and drops in the hold (benchmarks/outcome_model_agreement.py). No static feature of
+the squeeze (contacts, centroid against them, closing width) separated the two. So the
+chance planner looks at its best-ranked candidates in turn and simulates each on its first
+ranking samples that the model calls held; it takes the first candidate that MuJoCo lifts and
+holds on all of them (`PhysicsCheck`), or else the one held most often. The check chooses; the
+estimate and its interval still rest on the model's fresh samples.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+
+from cagepipe.arm.pick_path import straight_pick
+from cagepipe.errors import CagepipeError
+from cagepipe.geometry.formation import Hand
+from cagepipe.geometry.polygon import Polygon
+from cagepipe.physics.pick import PhysicsSettings, run_pick
+
+
+@dataclass(frozen=True)
+class PhysicsCheck:
+    """How many candidates and samples the chance planner checks in MuJoCo (0: none).
+
+    Attributes
+    ----------
+    candidates : int
+        Best-ranked candidates checked, in rank order.
+    samples : int
+        Ranking samples each is simulated on, the first ones the outcome model calls held.
+    settings : PhysicsSettings
+        The pick's physics (object height from perception).
+    """
+
+    candidates: int = 0
+    samples: int = 8
+    settings: PhysicsSettings = field(default_factory=PhysicsSettings)
+
+
+def mujoco_held(
+    outline: shapely.Polygon, hand: Hand, pregrasp: np.ndarray, settings: PhysicsSettings
+) -> bool:
+    """Whether the MuJoCo pick of `outline` (table frame) at `pregrasp` (x_mm, y_mm, θ_rad,
+    opening_mm), squeezing to the hand's minimum, lifts and holds it; False for an outline
+    the simulator cannot take."""
+    x, y, theta, width = (float(v) for v in pregrasp)
+    try:
+        polygon = Polygon(np.asarray(outline.exterior.coords)[:-1])
+        path = straight_pick(x, y, theta, pregrasp_width_mm=width,
+                             grasp_width_mm=hand.width_min_mm)  # fmt: skip
+        outcome = run_pick(polygon, settings.hand_model(hand), path, (x, y, theta, width),
+                           settings).outcome  # fmt: skip
+    except CagepipeError:
+        return False
+    return bool(outcome.lifted and outcome.held)
+
+
+def choose(
+    order: np.ndarray,
+    candidates: np.ndarray,
+    model_held: np.ndarray,
+    outlines: np.ndarray,
+    hand: Hand,
+    check: PhysicsCheck,
+) -> tuple[int, int, int]:
+    """(candidate index, picks held, picks simulated) of the checked choice (module
+    docstring). `order`: candidate indices best first; `model_held`: (C, K) the outcome
+    model's verdicts on the K ranking `outlines`."""
+    best, best_rate = (int(order[0]), 0, 0), -1.0
+    for c in order[: check.candidates]:
+        tried = np.flatnonzero(model_held[c])[: check.samples]
+        if not len(tried):
+            break  # ranked by the model's wins: the rest are held on no sample either
+        held = sum(mujoco_held(outlines[k], hand, candidates[c], check.settings) for k in tried)
+        if held / len(tried) > best_rate:
+            best, best_rate = (int(c), int(held), len(tried)), held / len(tried)
+        if held == len(tried):
+            break
+    return best
