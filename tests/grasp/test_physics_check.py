@@ -1,0 +1,56 @@
+"""The chance planner's MuJoCo check: a squeeze the outcome model calls held but that slips
+in MuJoCo is not chosen, and a plan whose choice slipped is refused."""
+
+import numpy as np
+
+from cagepipe.geometry.formation import Hand
+from cagepipe.geometry.polygon import Polygon
+from cagepipe.grasp.chance import ChanceOptions, plan_chance
+from cagepipe.grasp.outcome_model import predict
+from cagepipe.grasp.physics_check import PhysicsCheck, choose, mujoco_held
+from cagepipe.physics.pick import PhysicsSettings
+from cagepipe.robustness.objects import DEMO_DIAMETER_MM
+from cagepipe.shapes.demo import DEMO_OUTLINES, fit_circle
+
+HAND = Hand()
+L_SHAPE, HEIGHT_MM = DEMO_OUTLINES["concave_l"]
+TRUTH = Polygon(fit_circle(L_SHAPE, DEMO_DIAMETER_MM)).transformed(305.357, 2.131, 1.778)
+SETTINGS = PhysicsSettings(object_height_mm=HEIGHT_MM)
+# found by benchmarks/outcome_model_agreement.py: the first slips in the hold, the second holds
+SLIPS = np.array([317.671, -1.285, 2.767, 76.681])
+HOLDS = np.array([317.382, -1.556, -0.549, 59.076])
+
+
+def test_the_outcome_model_calls_held_a_squeeze_that_slips_in_mujoco():
+    _, held = predict([TRUTH.geometry], HAND, np.array([SLIPS, HOLDS]))
+    assert held[:, 0].tolist() == [True, True]
+    assert not mujoco_held(TRUTH.geometry, HAND, SLIPS, SETTINGS)
+    assert mujoco_held(TRUTH.geometry, HAND, HOLDS, SETTINGS)
+
+
+def test_the_check_passes_over_the_best_ranked_candidate_when_it_slips():
+    candidates = np.array([SLIPS, HOLDS])
+    model_held = np.ones((2, 1), bool)
+    outlines = np.array([TRUTH.geometry], dtype=object)
+    check = PhysicsCheck(candidates=2, samples=1, settings=SETTINGS)
+    assert choose(np.array([0, 1]), candidates, model_held, outlines, HAND, check) == (1, 1, 1)
+    # checking only the first: it stays the choice, with its slip on record (then refused)
+    one = PhysicsCheck(candidates=1, samples=1, settings=SETTINGS)
+    assert choose(np.array([0, 1]), candidates, model_held, outlines, HAND, one) == (0, 0, 1)
+
+
+def test_a_chance_plan_whose_choice_slips_in_mujoco_is_refused(monkeypatch):
+    # every candidate slips in "MuJoCo": the estimate alone would accept the block
+    from cagepipe.grasp import physics_check
+
+    block = Polygon(np.array([[280, -20], [320, -20], [320, 20], [280, 20]], dtype=float))
+    fast = {"samples": 8, "confirm_samples": 40, "n_orientations": 4}
+    sure = plan_chance(block, HAND, bound_mm=0.5, options=ChanceOptions(**fast),
+                       physics=SETTINGS)  # fmt: skip
+    assert sure.accepted and sure.physics_picks == 0  # no check asked
+    monkeypatch.setattr(physics_check, "mujoco_held", lambda *a: False)
+    checked = ChanceOptions(**fast, physics_candidates=3, physics_samples=2)
+    slipped = plan_chance(block, HAND, bound_mm=0.5, options=checked, physics=SETTINGS)
+    assert not slipped.accepted and slipped.success == sure.success
+    assert (slipped.physics_held, slipped.physics_picks) == (0, 2)
+    assert "slipped in MuJoCo" in slipped.reason and "MuJoCo held 0/2" in slipped.reason
