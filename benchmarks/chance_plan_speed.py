@@ -7,7 +7,8 @@ cases), each planned over its error bound with the default options (K = 32 ranki
 a certified plan adds as candidates (one to three) are left out: they change the candidate
 count by < 2 %, and the certified plan's own time is the `plans` stage's (plan_speed.py).
 The MuJoCo check of the choice (`grasp.physics_check`) runs as configured by default (4
-candidates, 8 samples; `--physics-candidates 0`: the outcome model alone). Prints median, p90 and max of wall and CPU time per plan. Run it on one core:
+candidates, 8 samples; `--physics-candidates 0`: the outcome model alone).
+Prints median, p90 and max of wall and CPU time per plan. Run it on one core:
 
     OMP_NUM_THREADS=1 taskset -c 0 python benchmarks/chance_plan_speed.py
 """
