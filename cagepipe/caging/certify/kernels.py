@@ -58,7 +58,7 @@ class PartitionArrays(NamedTuple):
     in their loops (`slot`, `status_of`, `final`, `touching`): numba counts a reference at
     every use of an array held in a tuple, and that cost the searches a factor of four.
     The classification arrays go in the order (segments, values, done, offsets, rho, exact,
-    cell, dth), after the box store's (win, keys, blocks, status[, split]).
+    cell, dth), after the box store's (win, keys, blocks, dense, status[, split]).
 
     Attributes
     ----------
@@ -66,6 +66,7 @@ class PartitionArrays(NamedTuple):
         Per level: (i0, blocks along i, j0, blocks along j, blocks along θ, first block index).
     keys : (T,) int64 ndarray
     blocks : (T,) int32 ndarray
+    dense : (D,) int32 ndarray
         Block number + 1 of every allocated block of every level (`block_table`).
     status, split : (S,) int8 ndarray
         Per stored box: WALL, UNCERTAIN, FREE or -1 (not yet classified); split flag.
@@ -94,6 +95,7 @@ class PartitionArrays(NamedTuple):
     win: np.ndarray
     keys: np.ndarray
     blocks: np.ndarray
+    dense: np.ndarray
     status: np.ndarray
     split: np.ndarray
     stamp: np.ndarray
@@ -112,7 +114,7 @@ class PartitionArrays(NamedTuple):
 
 
 @numba.njit(cache=True, inline="always")
-def slot(win, keys, blocks, lv, t, i, j):
+def slot(win, keys, blocks, dense, lv, t, i, j):
     """Storage index of box (lv, t, i, j), -1 when its block is not allocated."""
     ii = i - win[lv, 0]
     jj = j - win[lv, 2]
@@ -122,7 +124,7 @@ def slot(win, keys, blocks, lv, t, i, j):
     if bi >= win[lv, 1] or bj >= win[lv, 3]:
         return np.int64(-1)
     index = win[lv, 5] + ((t >> 3) * win[lv, 1] + bi) * win[lv, 3] + bj
-    block = block_table.find(keys, blocks, index)
+    block = block_table.find(keys, blocks, dense, index)
     if block == 0:
         return np.int64(-1)
     return (np.int64(block) - 1) * 512 + ((t & 7) * 8 + (ii & 7)) * 8 + (jj & 7)
@@ -130,18 +132,31 @@ def slot(win, keys, blocks, lv, t, i, j):
 
 @numba.njit(cache=True)
 def status_of(
-    win, keys, blocks, status, segments, values, done, offsets, rho, exact, cell, dth, g,
+    win, keys, blocks, dense, status, segments, values, done, offsets, rho, exact, cell, dth, g,
     level, t, i, j,
 ):  # fmt: skip
     """Status (WALL, UNCERTAIN, FREE) of box (t, i, j) of `level`, cached in its window."""
-    s = slot(win, keys, blocks, level, t, i, j)
+    s = slot(win, keys, blocks, dense, level, t, i, j)
     if s >= 0 and status[s] >= 0:
         return np.int64(status[s])
     x = -g.extent_mm + (i + 0.5) * cell[level]
     y = -g.extent_mm + (j + 0.5) * cell[level]
     th = g.theta0_rad + (t + 0.5) * dth[level]
-    st = box_status(segments, values, done, g.lattice, offsets, g.finger_radius_mm, rho, level,
-                    g.delta_mm, exact[level], x, y, th)  # fmt: skip
+    st = box_status(
+        segments,
+        values,
+        done,
+        g.lattice,
+        offsets,
+        g.finger_radius_mm,
+        rho,
+        level,
+        g.delta_mm,
+        exact[level],
+        x,
+        y,
+        th,
+    )
     st = np.int64(st)
     if s >= 0:
         status[s] = st
@@ -150,17 +165,35 @@ def status_of(
 
 @numba.njit(cache=True)
 def final(
-    win, keys, blocks, status, split, segments, values, done, offsets, rho, exact, cell, dth,
+    win, keys, blocks, dense, status, split, segments, values, done, offsets, rho, exact, cell, dth,
     g, lv, t, i, j,
 ):  # fmt: skip
     """Status of box (lv, t, i, j), and whether it is a box of the partition's last level
     along its line (not split further)."""
-    s = slot(win, keys, blocks, lv, t, i, j)
+    s = slot(win, keys, blocks, dense, lv, t, i, j)
     if s >= 0 and status[s] >= 0:
         st = np.int64(status[s])
     else:
-        st = status_of(win, keys, blocks, status, segments, values, done, offsets, rho, exact,
-                       cell, dth, g, lv, t, i, j)  # fmt: skip
+        st = status_of(
+            win,
+            keys,
+            blocks,
+            dense,
+            status,
+            segments,
+            values,
+            done,
+            offsets,
+            rho,
+            exact,
+            cell,
+            dth,
+            g,
+            lv,
+            t,
+            i,
+            j,
+        )
     if st != 1 or lv >= g.finest:
         return st, True
     return st, s < 0 or split[s] == 0
@@ -168,14 +201,33 @@ def final(
 
 def final_of(p: PartitionArrays, lv: int, t: int, i: int, j: int) -> tuple[int, bool]:
     """`final` of box (lv, t, i, j) for Python callers."""
-    return final(p.win, p.keys, p.blocks, p.status, p.split, p.segments, p.values, p.done,
-                 p.offsets, p.rho, p.exact, p.cell, p.dth, p.frame, lv, t, i, j)  # fmt: skip
+    return final(
+        p.win,
+        p.keys,
+        p.blocks,
+        p.dense,
+        p.status,
+        p.split,
+        p.segments,
+        p.values,
+        p.done,
+        p.offsets,
+        p.rho,
+        p.exact,
+        p.cell,
+        p.dth,
+        p.frame,
+        lv,
+        t,
+        i,
+        j,
+    )
 
 
 @numba.njit(cache=True, inline="always")
-def known(win, keys, blocks, status, split, finest, lv, t, i, j):
+def known(win, keys, blocks, dense, status, split, finest, lv, t, i, j):
     """(status, final) of box (lv, t, i, j) when already classified, else (-1, False)."""
-    s = slot(win, keys, blocks, lv, t, i, j)
+    s = slot(win, keys, blocks, dense, lv, t, i, j)
     if s < 0 or status[s] < 0:
         return np.int64(-1), False
     st = np.int64(status[s])
@@ -184,7 +236,7 @@ def known(win, keys, blocks, status, split, finest, lv, t, i, j):
 
 @numba.njit(cache=True, inline="always")
 def holder(
-    win, keys, blocks, status, split, segments, values, done, offsets, rho, exact, cell, dth,
+    win, keys, blocks, dense, status, split, segments, values, done, offsets, rho, exact, cell, dth,
     g, m, tn, inb, jn,
 ):  # fmt: skip
     """(level, t, i, j) of the partition box at or above level m that holds box
@@ -192,11 +244,31 @@ def holder(
     start = m
     for a in range(g.coarsest, m):
         s = m - a
-        st, fin = known(win, keys, blocks, status, split, g.finest, a, tn >> s, inb >> s,
-                         jn >> s)  # fmt: skip
+        st, fin = known(
+            win, keys, blocks, dense, status, split, g.finest, a, tn >> s, inb >> s, jn >> s
+        )
         if st < 0:
-            st, fin = final(win, keys, blocks, status, split, segments, values, done, offsets,
-                            rho, exact, cell, dth, g, a, tn >> s, inb >> s, jn >> s)  # fmt: skip
+            st, fin = final(
+                win,
+                keys,
+                blocks,
+                dense,
+                status,
+                split,
+                segments,
+                values,
+                done,
+                offsets,
+                rho,
+                exact,
+                cell,
+                dth,
+                g,
+                a,
+                tn >> s,
+                inb >> s,
+                jn >> s,
+            )
         if fin:
             start = a
             break
@@ -216,7 +288,7 @@ def search(p, seeds, connect26, cap, mark, weighted):
     `weighted`: boxes reached through fewer uncertain boxes first (then outermost first).
     Returns (outcome, boxes (level, t, i, j, status), parent index per box, far box or -1).
     """
-    win, keys, blocks, status, split = p.win, p.keys, p.blocks, p.status, p.split
+    win, keys, blocks, dense, status, split = p.win, p.keys, p.blocks, p.dense, p.status, p.split
     stamp, segments, values, done, offsets = p.stamp, p.segments, p.values, p.done, p.offsets
     rho, exact, cell, dth, nth = p.rho, p.exact, p.cell, p.dth, p.nth
     ucost, g = p.uncertain_cost, p.frame
@@ -233,13 +305,14 @@ def search(p, seeds, connect26, cap, mark, weighted):
     stack.pop()
     for n in range(seeds.shape[0]):
         lv, t, i, j = seeds[n, 0], seeds[n, 1], seeds[n, 2], seeds[n, 3]
-        s = slot(win, keys, blocks, lv, t, i, j)
+        s = slot(win, keys, blocks, dense, lv, t, i, j)
         if s >= 0 and stamp[s] == mark:
             continue
         st = status_of(
             win,
             keys,
             blocks,
+            dense,
             status,
             segments,
             values,
@@ -283,6 +356,7 @@ def search(p, seeds, connect26, cap, mark, weighted):
                             win,
                             keys,
                             blocks,
+                            dense,
                             status,
                             split,
                             segments,
@@ -302,12 +376,15 @@ def search(p, seeds, connect26, cap, mark, weighted):
                     )
                     while len(stack) > 0:
                         lb, tb, ib, jb = stack.pop()
-                        st, fin = known(win, keys, blocks, status, split, g.finest, lb, tb, ib, jb)
+                        st, fin = known(
+                            win, keys, blocks, dense, status, split, g.finest, lb, tb, ib, jb
+                        )
                         if st < 0:
                             st, fin = final(
                                 win,
                                 keys,
                                 blocks,
+                                dense,
                                 status,
                                 split,
                                 segments,
@@ -341,7 +418,7 @@ def search(p, seeds, connect26, cap, mark, weighted):
                             continue
                         if st < need:
                             continue
-                        s = slot(win, keys, blocks, lb, tb, ib, jb)
+                        s = slot(win, keys, blocks, dense, lb, tb, ib, jb)
                         if s >= 0:
                             if stamp[s] == mark:
                                 continue
@@ -378,10 +455,10 @@ def _pack_parent(parent):
 @numba.njit(cache=True)
 def slots(p, boxes):
     """Storage index of each box (level, t, i, j), -1 when its block is not allocated."""
-    win, keys, blocks = p.win, p.keys, p.blocks
+    win, keys, blocks, dense = p.win, p.keys, p.blocks, p.dense
     out = np.empty(boxes.shape[0], dtype=np.int64)
     for n in range(boxes.shape[0]):
-        out[n] = slot(win, keys, blocks, boxes[n, 0], boxes[n, 1], boxes[n, 2], boxes[n, 3])
+        out[n] = slot(win, keys, blocks, dense, boxes[n, 0], boxes[n, 1], boxes[n, 2], boxes[n, 3])
     return out
 
 
@@ -389,14 +466,14 @@ def slots(p, boxes):
 def mark_split(p, boxes):
     """Flag boxes (level, t, i, j) as split when they and their children lie in their
     levels' windows; returns how many were new."""
-    win, keys, blocks, split = p.win, p.keys, p.blocks, p.split
+    win, keys, blocks, dense, split = p.win, p.keys, p.blocks, p.dense, p.split
     new = 0
     for n in range(boxes.shape[0]):
         lv, t, i, j = boxes[n, 0], boxes[n, 1], boxes[n, 2], boxes[n, 3]
-        s = slot(win, keys, blocks, lv, t, i, j)
-        if s < 0 or slot(win, keys, blocks, lv + 1, 2 * t, 2 * i, 2 * j) < 0:
+        s = slot(win, keys, blocks, dense, lv, t, i, j)
+        if s < 0 or slot(win, keys, blocks, dense, lv + 1, 2 * t, 2 * i, 2 * j) < 0:
             continue
-        if slot(win, keys, blocks, lv + 1, 2 * t + 1, 2 * i + 1, 2 * j + 1) < 0:
+        if slot(win, keys, blocks, dense, lv + 1, 2 * t + 1, 2 * i + 1, 2 * j + 1) < 0:
             continue
         if split[s] == 0:
             split[s] = 1

@@ -88,7 +88,7 @@ class Partition:
             offset += int(nbt * n_blocks[0] * s * n_blocks[1] * s)
         first = self.win[coarsest]
         n0 = int(first[1] * first[3] * first[4])
-        self.table = block_table.empty(max(n0, _WINDOW_BOXES // 512))
+        self.table = block_table.empty(max(n0, _WINDOW_BOXES // 512), offset)
         block_table.insert(*self.table, first[5] + np.arange(n0, dtype=np.int64), 0)
         self.deepest = coarsest
         self.blocks = n0
@@ -215,9 +215,9 @@ class Partition:
             float(g.centre[1]),
             self.far_reach,
         )
-        keys, blocks = self.table
+        keys, blocks, dense = self.table
         return PartitionArrays(
-            self.win, keys, blocks, self.status, self.split, self.stamp, self.visit,
+            self.win, keys, blocks, dense, self.status, self.split, self.stamp, self.visit,
             f.segments, f.values, f.done, g.offsets, self.rho, self.exact, self.cell, self.dth,
             self.nth, self.uncertain_cost, frame,
         )  # fmt: skip

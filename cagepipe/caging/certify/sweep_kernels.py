@@ -57,6 +57,7 @@ def touching(
     win,
     keys,
     blocks,
+    dense,
     status,
     split,
     segments,
@@ -90,6 +91,7 @@ def touching(
                     win,
                     keys,
                     blocks,
+                    dense,
                     status,
                     split,
                     segments,
@@ -112,12 +114,15 @@ def touching(
                     depth -= 1
                     lb, tb = stack[depth, 0], stack[depth, 1]
                     ib, jb = stack[depth, 2], stack[depth, 3]
-                    st, fin = known(win, keys, blocks, status, split, g.finest, lb, tb, ib, jb)
+                    st, fin = known(
+                        win, keys, blocks, dense, status, split, g.finest, lb, tb, ib, jb
+                    )
                     if st < 0:
                         st, fin = final(
                             win,
                             keys,
                             blocks,
+                            dense,
                             status,
                             split,
                             segments,
@@ -203,7 +208,7 @@ def sweep(p, k, seeds, cap):
     order: fewest uncertain boxes, then outermost first); k.state[2] counts the alive rows.
     A row that meets a box cut out for the round (visit -1) is flagged `waiting`.
     Returns (outcome, far row or -1); FULL when the arrays lack room (nothing lost)."""
-    win, keys, blocks, status, split = p.win, p.keys, p.blocks, p.status, p.split
+    win, keys, blocks, dense, status, split = p.win, p.keys, p.blocks, p.dense, p.status, p.split
     visit, segments, values, done, offsets = p.visit, p.segments, p.values, p.done, p.offsets
     rho, exact, cell, dth, nth = p.rho, p.exact, p.cell, p.dth, p.nth
     ucost, g = p.uncertain_cost, p.frame
@@ -212,13 +217,14 @@ def sweep(p, k, seeds, cap):
     n, hn, count = k.state[0], k.state[1], k.state[2]
     for s in range(seeds.shape[0]):
         lv, t, i, j = seeds[s, 0], seeds[s, 1], seeds[s, 2], seeds[s, 3]
-        sl = slot(win, keys, blocks, lv, t, i, j)
+        sl = slot(win, keys, blocks, dense, lv, t, i, j)
         if (sl >= 0 and visit[sl] != 0) or n + 1 > rows.shape[0]:
             continue
         st = status_of(
             win,
             keys,
             blocks,
+            dense,
             status,
             segments,
             values,
@@ -270,6 +276,7 @@ def sweep(p, k, seeds, cap):
                 win,
                 keys,
                 blocks,
+                dense,
                 status,
                 split,
                 segments,
@@ -293,7 +300,7 @@ def sweep(p, k, seeds, cap):
             lb, tb, ib, jb, st = found[f, 0], found[f, 1], found[f, 2], found[f, 3], found[f, 4]
             if st < 1:
                 continue
-            sl = slot(win, keys, blocks, lb, tb, ib, jb)
+            sl = slot(win, keys, blocks, dense, lb, tb, ib, jb)
             if sl >= 0:
                 if visit[sl] == -1:
                     waiting[idx] = True
@@ -319,7 +326,7 @@ def repair(p, k, cut, any_status, splits):
     boxes split since (no longer partition boxes), and every row reached through a dropped
     one; the kept rows that touch a dropped box are pushed on the heap again (expanded
     again, they find what replaced it). Returns the slots cut out."""
-    win, keys, blocks, status, split = p.win, p.keys, p.blocks, p.status, p.split
+    win, keys, blocks, dense, status, split = p.win, p.keys, p.blocks, p.dense, p.status, p.split
     visit, segments, values, done, offsets = p.visit, p.segments, p.values, p.done, p.offsets
     rho, exact, cell, dth, nth = p.rho, p.exact, p.cell, p.dth, p.nth
     g = p.frame
@@ -329,7 +336,7 @@ def repair(p, k, cut, any_status, splits):
     blocked = [np.int64(0) for _ in range(0)]
     first = n
     for c in range(cut.shape[0]):
-        sl = slot(win, keys, blocks, cut[c, 0], cut[c, 1], cut[c, 2], cut[c, 3])
+        sl = slot(win, keys, blocks, dense, cut[c, 0], cut[c, 1], cut[c, 2], cut[c, 3])
         if sl < 0 or visit[sl] == -1:
             continue
         if not any_status and (status[sl] == 0 or status[sl] == 2):
@@ -343,7 +350,7 @@ def repair(p, k, cut, any_status, splits):
         for r in range(n):
             if not alive[r] or rows[r, 4] != 1 or rows[r, 0] >= g.finest:
                 continue
-            sl = slot(win, keys, blocks, rows[r, 0], rows[r, 1], rows[r, 2], rows[r, 3])
+            sl = slot(win, keys, blocks, dense, rows[r, 0], rows[r, 1], rows[r, 2], rows[r, 3])
             if sl >= 0 and split[sl] != 0:
                 dropped[r] = True
                 first = min(first, r)
@@ -355,7 +362,7 @@ def repair(p, k, cut, any_status, splits):
             continue
         alive[r] = False
         k.state[2] -= 1
-        sl = slot(win, keys, blocks, rows[r, 0], rows[r, 1], rows[r, 2], rows[r, 3])
+        sl = slot(win, keys, blocks, dense, rows[r, 0], rows[r, 1], rows[r, 2], rows[r, 3])
         if sl >= 0 and visit[sl] == r + 1:
             visit[sl] = 0
     queued = np.zeros(n, dtype=np.bool_)
@@ -370,6 +377,7 @@ def repair(p, k, cut, any_status, splits):
                 win,
                 keys,
                 blocks,
+                dense,
                 status,
                 split,
                 segments,
@@ -391,7 +399,7 @@ def repair(p, k, cut, any_status, splits):
             )
         ):
             lb, tb, ib, jb = found[f, 0], found[f, 1], found[f, 2], found[f, 3]
-            sl = slot(win, keys, blocks, lb, tb, ib, jb)
+            sl = slot(win, keys, blocks, dense, lb, tb, ib, jb)
             if sl < 0 or visit[sl] <= 0:
                 continue
             r = visit[sl] - 1
