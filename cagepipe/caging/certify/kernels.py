@@ -142,21 +142,8 @@ def status_of(
     x = -g.extent_mm + (i + 0.5) * cell[level]
     y = -g.extent_mm + (j + 0.5) * cell[level]
     th = g.theta0_rad + (t + 0.5) * dth[level]
-    st = box_status(
-        segments,
-        values,
-        done,
-        g.lattice,
-        offsets,
-        g.finger_radius_mm,
-        rho,
-        level,
-        g.delta_mm,
-        exact[level],
-        x,
-        y,
-        th,
-    )
+    st = box_status(segments, values, done, g.lattice, offsets, g.finger_radius_mm, rho, level,
+                    g.delta_mm, exact[level], x, y, th)  # fmt: skip
     st = np.int64(st)
     if s >= 0:
         status[s] = st
@@ -174,26 +161,8 @@ def final(
     if s >= 0 and status[s] >= 0:
         st = np.int64(status[s])
     else:
-        st = status_of(
-            win,
-            keys,
-            blocks,
-            dense,
-            status,
-            segments,
-            values,
-            done,
-            offsets,
-            rho,
-            exact,
-            cell,
-            dth,
-            g,
-            lv,
-            t,
-            i,
-            j,
-        )
+        st = status_of(win, keys, blocks, dense, status, segments, values, done, offsets, rho,
+                       exact, cell, dth, g, lv, t, i, j)  # fmt: skip
     if st != 1 or lv >= g.finest:
         return st, True
     return st, s < 0 or split[s] == 0
@@ -201,27 +170,8 @@ def final(
 
 def final_of(p: PartitionArrays, lv: int, t: int, i: int, j: int) -> tuple[int, bool]:
     """`final` of box (lv, t, i, j) for Python callers."""
-    return final(
-        p.win,
-        p.keys,
-        p.blocks,
-        p.dense,
-        p.status,
-        p.split,
-        p.segments,
-        p.values,
-        p.done,
-        p.offsets,
-        p.rho,
-        p.exact,
-        p.cell,
-        p.dth,
-        p.frame,
-        lv,
-        t,
-        i,
-        j,
-    )
+    return final(p.win, p.keys, p.blocks, p.dense, p.status, p.split, p.segments, p.values, p.done,
+                 p.offsets, p.rho, p.exact, p.cell, p.dth, p.frame, lv, t, i, j)  # fmt: skip
 
 
 @numba.njit(cache=True, inline="always")
@@ -244,31 +194,12 @@ def holder(
     start = m
     for a in range(g.coarsest, m):
         s = m - a
-        st, fin = known(
-            win, keys, blocks, dense, status, split, g.finest, a, tn >> s, inb >> s, jn >> s
-        )
+        st, fin = known(win, keys, blocks, dense, status, split, g.finest,
+                        a, tn >> s, inb >> s, jn >> s)  # fmt: skip
         if st < 0:
-            st, fin = final(
-                win,
-                keys,
-                blocks,
-                dense,
-                status,
-                split,
-                segments,
-                values,
-                done,
-                offsets,
-                rho,
-                exact,
-                cell,
-                dth,
-                g,
-                a,
-                tn >> s,
-                inb >> s,
-                jn >> s,
-            )
+            st, fin = final(win, keys, blocks, dense, status, split, segments, values, done,
+                            offsets, rho, exact, cell, dth, g, a, tn >> s, inb >> s,
+                            jn >> s)  # fmt: skip
         if fin:
             start = a
             break
@@ -308,26 +239,8 @@ def search(p, seeds, connect26, cap, mark, weighted):
         s = slot(win, keys, blocks, dense, lv, t, i, j)
         if s >= 0 and stamp[s] == mark:
             continue
-        st = status_of(
-            win,
-            keys,
-            blocks,
-            dense,
-            status,
-            segments,
-            values,
-            done,
-            offsets,
-            rho,
-            exact,
-            cell,
-            dth,
-            g,
-            lv,
-            t,
-            i,
-            j,
-        )
+        st = status_of(win, keys, blocks, dense, status, segments, values, done, offsets, rho,
+                       exact, cell, dth, g, lv, t, i, j)  # fmt: skip
         if st < need:
             continue
         if s >= 0:
@@ -351,56 +264,18 @@ def search(p, seeds, connect26, cap, mark, weighted):
                     nz = (dt != 0) + (di != 0) + (dj != 0)
                     if nz == 0 or (not connect26 and nz > 1):
                         continue
-                    stack.append(
-                        holder(
-                            win,
-                            keys,
-                            blocks,
-                            dense,
-                            status,
-                            split,
-                            segments,
-                            values,
-                            done,
-                            offsets,
-                            rho,
-                            exact,
-                            cell,
-                            dth,
-                            g,
-                            m,
-                            (t + dt) % nth[m],
-                            i + di,
-                            j + dj,
-                        )
-                    )
+                    box = holder(win, keys, blocks, dense, status, split, segments, values, done,
+                                 offsets, rho, exact, cell, dth, g, m, (t + dt) % nth[m], i + di,
+                                 j + dj)  # fmt: skip
+                    stack.append(box)
                     while len(stack) > 0:
                         lb, tb, ib, jb = stack.pop()
-                        st, fin = known(
-                            win, keys, blocks, dense, status, split, g.finest, lb, tb, ib, jb
-                        )
+                        st, fin = known(win, keys, blocks, dense, status, split, g.finest,
+                                        lb, tb, ib, jb)  # fmt: skip
                         if st < 0:
-                            st, fin = final(
-                                win,
-                                keys,
-                                blocks,
-                                dense,
-                                status,
-                                split,
-                                segments,
-                                values,
-                                done,
-                                offsets,
-                                rho,
-                                exact,
-                                cell,
-                                dth,
-                                g,
-                                lb,
-                                tb,
-                                ib,
-                                jb,
-                            )
+                            st, fin = final(win, keys, blocks, dense, status, split, segments,
+                                            values, done, offsets, rho, exact, cell, dth, g, lb, tb,
+                                            ib, jb)  # fmt: skip
                         if not fin:
                             # split: its children that touch the current box
                             for ca in range(2):

@@ -87,58 +87,21 @@ def touching(
             for dj in range(-1, 2):
                 if dt == 0 and di == 0 and dj == 0:
                     continue
-                start, ts, is_, js = holder(
-                    win,
-                    keys,
-                    blocks,
-                    dense,
-                    status,
-                    split,
-                    segments,
-                    values,
-                    done,
-                    offsets,
-                    rho,
-                    exact,
-                    cell,
-                    dth,
-                    g,
-                    m,
-                    (t + dt) % nth[m],
-                    i + di,
-                    j + dj,
-                )
+                start, ts, is_, js = holder(win, keys, blocks, dense, status, split, segments,
+                                            values, done, offsets, rho, exact, cell, dth, g, m,
+                                            (t + dt) % nth[m], i + di, j + dj)  # fmt: skip
                 stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = start, ts, is_, js
                 depth = 1
                 while depth > 0:
                     depth -= 1
                     lb, tb = stack[depth, 0], stack[depth, 1]
                     ib, jb = stack[depth, 2], stack[depth, 3]
-                    st, fin = known(
-                        win, keys, blocks, dense, status, split, g.finest, lb, tb, ib, jb
-                    )
+                    st, fin = known(win, keys, blocks, dense, status, split, g.finest,
+                                    lb, tb, ib, jb)  # fmt: skip
                     if st < 0:
-                        st, fin = final(
-                            win,
-                            keys,
-                            blocks,
-                            dense,
-                            status,
-                            split,
-                            segments,
-                            values,
-                            done,
-                            offsets,
-                            rho,
-                            exact,
-                            cell,
-                            dth,
-                            g,
-                            lb,
-                            tb,
-                            ib,
-                            jb,
-                        )
+                        st, fin = final(win, keys, blocks, dense, status, split, segments, values,
+                                        done, offsets, rho, exact, cell, dth, g, lb, tb, ib,
+                                        jb)  # fmt: skip
                     if fin:
                         out[count, 0], out[count, 1], out[count, 2] = lb, tb, ib
                         out[count, 3], out[count, 4] = jb, st
@@ -220,26 +183,8 @@ def sweep(p, k, seeds, cap):
         sl = slot(win, keys, blocks, dense, lv, t, i, j)
         if (sl >= 0 and visit[sl] != 0) or n + 1 > rows.shape[0]:
             continue
-        st = status_of(
-            win,
-            keys,
-            blocks,
-            dense,
-            status,
-            segments,
-            values,
-            done,
-            offsets,
-            rho,
-            exact,
-            cell,
-            dth,
-            g,
-            lv,
-            t,
-            i,
-            j,
-        )
+        st = status_of(win, keys, blocks, dense, status, segments, values, done, offsets, rho,
+                       exact, cell, dth, g, lv, t, i, j)  # fmt: skip
         if st < 1:
             continue
         rows[n, 0], rows[n, 1], rows[n, 2], rows[n, 3], rows[n, 4] = lv, t, i, j, st
@@ -271,32 +216,9 @@ def sweep(p, k, seeds, cap):
             hn = heap_push(heap_key, heap_row, hn, key, idx)
             outcome = 2
             break
-        for f in range(
-            touching(
-                win,
-                keys,
-                blocks,
-                dense,
-                status,
-                split,
-                segments,
-                values,
-                done,
-                offsets,
-                rho,
-                exact,
-                cell,
-                dth,
-                nth,
-                g,
-                m,
-                t,
-                i,
-                j,
-                found,
-                stack,
-            )
-        ):
+        n_touch = touching(win, keys, blocks, dense, status, split, segments, values, done, offsets,
+                           rho, exact, cell, dth, nth, g, m, t, i, j, found, stack)  # fmt: skip
+        for f in range(n_touch):
             lb, tb, ib, jb, st = found[f, 0], found[f, 1], found[f, 2], found[f, 3], found[f, 4]
             if st < 1:
                 continue
@@ -372,32 +294,10 @@ def repair(p, k, cut, any_status, splits):
     for d in range(first, n):
         if not dropped[d]:
             continue
-        for f in range(
-            touching(
-                win,
-                keys,
-                blocks,
-                dense,
-                status,
-                split,
-                segments,
-                values,
-                done,
-                offsets,
-                rho,
-                exact,
-                cell,
-                dth,
-                nth,
-                g,
-                rows[d, 0],
-                rows[d, 1],
-                rows[d, 2],
-                rows[d, 3],
-                found,
-                stack,
-            )
-        ):
+        n_touch = touching(win, keys, blocks, dense, status, split, segments, values, done, offsets,
+                           rho, exact, cell, dth, nth, g, rows[d, 0], rows[d, 1], rows[d, 2],
+                           rows[d, 3], found, stack)  # fmt: skip
+        for f in range(n_touch):
             lb, tb, ib, jb = found[f, 0], found[f, 1], found[f, 2], found[f, 3]
             sl = slot(win, keys, blocks, dense, lb, tb, ib, jb)
             if sl < 0 or visit[sl] <= 0:
