@@ -15,8 +15,8 @@ For one outline and one pre-grasp (x_mm, y_mm, θ_rad, opening w_mm) it predicts
 The model does not see the dynamics of the hold: an object gripped off its centre of mass
 can pivot between two poles and slip, which the MuJoCo pick scores a failure. Measured
 against the MuJoCo pick by benchmarks/outcome_model_agreement.py (no false drop); its false
-"held" are mostly such slips,
-which the chance planner's MuJoCo check of its choice catches (`grasp.physics_check`).
+"held" are mostly such slips, which the chance planner's MuJoCo check of its choice catches
+(`grasp.physics_check`).
 """
 
 from __future__ import annotations
