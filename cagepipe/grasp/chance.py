@@ -45,7 +45,7 @@ interval within ±1 %; each sample is a caging test per candidate, so more would
 
 
 PHYSICS_CHECK_MAX = 100
-"""Most candidates, or samples per candidate, the MuJoCo check takes (a pick is ~0.1 s)."""
+"""Most candidates, or samples per candidate, the MuJoCo check takes (a pick is 0.25–0.9 s)."""
 
 
 @dataclass(frozen=True)
@@ -259,11 +259,11 @@ def plan_chance(
     rests_on = _rests_on(ranking, opt, check)
     slipped = mj_held < mj_picks
     accepted = low >= opt.min_success and not slipped
-    physics = f", MuJoCo held {mj_held}/{mj_picks}" if mj_picks else ""
+    mujoco_note = f", MuJoCo held {mj_held}/{mj_picks}" if mj_picks else ""
     estimate = (
         f"estimated success {k}/{n} = {k / n:.2f} (95 % interval {low:.2f}–{high:.2f}) over "
         f"fresh outline samples for the best of {len(candidates)} candidates ({kinds[best]}, "
-        f"{wins[best]}/{opt.samples} on the ranking samples{physics})"
+        f"{wins[best]}/{opt.samples} on the ranking samples{mujoco_note})"
     )
     if accepted:
         reason = estimate
