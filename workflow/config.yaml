@@ -90,6 +90,7 @@ plan:
   chance_control_deg: 0.0
   chance_physics_candidates: 4  # MuJoCo check of the best-ranked candidates (0: off)
   chance_physics_samples: 8
+  chance_physics_alpha: 0.05  # refuse when the check's holds reject success >= min_success
 certify:
   delta_mm: null  # no tolerance; 0.05 (mm) makes plans δ-robust, at minutes on some captures
 capture:
@@ -118,6 +119,7 @@ robustness:
   chance_confirm: 96
   chance_physics_candidates: 4
   chance_physics_samples: 8
+  chance_physics_alpha: 0.05
   control_error_mm: 2.0
   control_error_deg: 2.0
   pose_jitter_mm: 10.0

@@ -72,6 +72,10 @@ class ChanceOptions:
         The MuJoCo check of the choice (`grasp.physics_check`): best-ranked candidates
         checked (0: none) and ranking samples each is simulated on (config
         plan.chance_physics_candidates, plan.chance_physics_samples).
+    physics_alpha : float
+        Level of the check's test (config plan.chance_physics_alpha): a choice held on h of
+        its n MuJoCo picks is refused when P(at most h | success = min_success) < alpha
+        (`physics_check.refutes`); 1 refuses any slip.
     """
 
     min_success: float = 0.9
@@ -84,6 +88,7 @@ class ChanceOptions:
     control_theta_deg: float = 0.0
     physics_candidates: int = 0
     physics_samples: int = 8
+    physics_alpha: float = 0.05
 
     def __post_init__(self) -> None:
         if not 0 <= self.min_success <= 1:
@@ -99,6 +104,10 @@ class ChanceOptions:
                 raise PlanError(
                     f"plan.{key} = {n} is out of range; valid: {low}..{PHYSICS_CHECK_MAX}"
                 )
+        if not 0 < self.physics_alpha <= 1:
+            raise PlanError(
+                f"plan.chance_physics_alpha must be in (0, 1], got {self.physics_alpha}"
+            )
         if self.n_orientations < 1:
             raise PlanError(f"wide descents' orientations must be >= 1, got {self.n_orientations}")
         if not self.opening_step_mm > 0:
@@ -226,7 +235,7 @@ def plan_chance(
     frame (none: wide descents only). The error model is `covariance_mm2` (per vertex) when
     given, otherwise `bound_mm` (`sensing.outline_samples.sample_outlines`). With `physics`
     and `options.physics_candidates`, the leading candidates are simulated in MuJoCo
-    (`grasp.physics_check`), and a plan whose choice slipped there is refused.
+    (`grasp.physics_check`), and a plan whose choice slipped there too often is refused.
     """
     opt = options or ChanceOptions()
     if hand.square:
@@ -257,7 +266,7 @@ def plan_chance(
     k, n = int(ok.sum()), opt.confirm_samples
     low, high = (float(v) for v in wilson(k, n))
     rests_on = _rests_on(ranking, opt, check)
-    slipped = mj_held < mj_picks
+    slipped = physics_check.refutes(mj_held, mj_picks, opt.min_success, opt.physics_alpha)
     accepted = low >= opt.min_success and not slipped
     mujoco_note = f", MuJoCo held {mj_held}/{mj_picks}" if mj_picks else ""
     estimate = (
@@ -268,7 +277,8 @@ def plan_chance(
     if accepted:
         reason = estimate
     elif slipped:
-        reason = f"refused: {estimate}; it slipped in MuJoCo on a sample"
+        reason = (f"refused: {estimate}; it slipped in MuJoCo too often for success >= "
+                  f"min_success = {opt.min_success:g} (level {opt.physics_alpha:g})")  # fmt: skip
     else:
         reason = (f"refused: {estimate}; the interval's lower end is below min_success = "
                   f"{opt.min_success:g}")  # fmt: skip
@@ -289,6 +299,7 @@ def _rests_on(samples: OutlineSamples, options: ChanceOptions, check: PhysicsChe
         f"outline samples (Gaussian boundary perturbation model, {samples.rests_on}{control}) "
         f"scored by the geometric squeeze model (grasp.outcome_model)"
         + (f"; the choice among the {check.candidates} best checked in MuJoCo on up to "
-           f"{check.samples} ranking samples (grasp.physics_check)"
+           f"{check.samples} ranking samples, refused if its holds reject min_success at "
+           f"level {options.physics_alpha:g} (grasp.physics_check)"
            if check is not None else "")
     )  # fmt: skip

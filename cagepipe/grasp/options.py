@@ -30,7 +30,8 @@ class PlanOptions:
         (`caging.certify`) and take the largest certified margin (`grasp.certified`).
     min_success, chance_samples, chance_confirm : float, int, int
         `plan --chance`: acceptance level and sample counts (`grasp.chance.ChanceOptions`).
-    chance_control_mm, chance_control_deg, chance_physics_candidates, chance_physics_samples
+    chance_control_mm, chance_control_deg, chance_physics_candidates, chance_physics_samples,
+    chance_physics_alpha
         Its samples' control error and its MuJoCo check (`grasp.chance.ChanceOptions`).
     """
 
@@ -46,6 +47,7 @@ class PlanOptions:
     chance_control_deg: float = 0.0
     chance_physics_candidates: int = 4
     chance_physics_samples: int = 8
+    chance_physics_alpha: float = 0.05
 
     def __post_init__(self) -> None:
         require(self.width_step_mm > 0, "plan.width_step_mm", self.width_step_mm, "> 0 mm")
@@ -61,4 +63,5 @@ class PlanOptions:
                              control_xy_mm=self.chance_control_mm,
                              control_theta_deg=self.chance_control_deg,
                              physics_candidates=self.chance_physics_candidates,
-                             physics_samples=self.chance_physics_samples)  # fmt: skip
+                             physics_samples=self.chance_physics_samples,
+                             physics_alpha=self.chance_physics_alpha)  # fmt: skip

@@ -8,6 +8,12 @@ chance planner looks at its best-ranked candidates in turn and simulates each on
 ranking samples that the model calls held; it takes the first candidate that MuJoCo lifts and
 holds on all of them (`PhysicsCheck`), or else the one held most often. The check chooses; the
 estimate and its interval still rest on the model's fresh samples.
+
+The check also refutes: a choice held on h of n picks is refused when that few holds would be
+unlikely (one-sided binomial test, `refutes`) were its success at least the planner's
+`min_success`. Refusing at any slip instead (level 1) refuses a third of plans whose success
+is 0.95 (1 - 0.95⁸ with 8 picks), and most refused plans held when executed
+(`robustness_full`, docs/results/robustness_full.md).
 """
 
 from __future__ import annotations
@@ -16,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
+from scipy.stats import binom
 
 from cagepipe.arm.pick_path import straight_pick
 from cagepipe.errors import CagepipeError
@@ -83,3 +90,10 @@ def choose(
         if held == len(tried):
             break
     return best
+
+
+def refutes(held: int, picks: int, min_success: float, alpha: float) -> bool:
+    """Whether `held` holds in `picks` MuJoCo picks reject success >= `min_success` at level
+    `alpha`: P(at most `held` | `picks`, `min_success`) < alpha. Never with no picks or no
+    slip; at alpha = 1, whenever a pick slipped."""
+    return held < picks and float(binom.cdf(held, picks, min_success)) < alpha

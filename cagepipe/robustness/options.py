@@ -81,8 +81,9 @@ class RobustnessOptions:
         Bootstrap resamples of the object-clustered intervals.
     min_success, chance_samples, chance_confirm : float, int, int
         caging_chance's acceptance level and sample counts (`grasp.chance.ChanceOptions`).
-    chance_physics_candidates, chance_physics_samples : int
-        caging_chance's MuJoCo check of its choice (`grasp.physics_check`; 0 candidates: off).
+    chance_physics_candidates, chance_physics_samples, chance_physics_alpha : int, int, float
+        caging_chance's MuJoCo check of its choice (`grasp.physics_check`; 0 candidates: off)
+        and the level at which its slips refuse the plan.
     """
 
     CONFIG_KEYS: ClassVar[dict[str, str]] = {
@@ -123,6 +124,7 @@ class RobustnessOptions:
     chance_confirm: int = 96
     chance_physics_candidates: int = 4
     chance_physics_samples: int = 8
+    chance_physics_alpha: float = 0.05
 
     def __post_init__(self) -> None:
         r = "robustness"
@@ -188,7 +190,8 @@ class RobustnessOptions:
         """caging_chance's planner options (the experiment's seed; execution exact)."""
         return ChanceOptions(self.min_success, self.chance_samples, self.chance_confirm,
                              seed=self.seed, physics_candidates=self.chance_physics_candidates,
-                             physics_samples=self.chance_physics_samples)  # fmt: skip
+                             physics_samples=self.chance_physics_samples,
+                             physics_alpha=self.chance_physics_alpha)  # fmt: skip
 
     @property
     def chance_controlled(self) -> ChanceOptions:

@@ -1,13 +1,15 @@
 """The chance planner's MuJoCo check: a squeeze the outcome model calls held but that slips
-in MuJoCo is not chosen, and a plan whose choice slipped is refused."""
+in MuJoCo is not chosen, and a plan whose choice slipped too often is refused."""
 
 import numpy as np
+import pytest
 
+from cagepipe.errors import PlanError
 from cagepipe.geometry.formation import Hand
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.grasp.chance import ChanceOptions, plan_chance
 from cagepipe.grasp.outcome_model import predict
-from cagepipe.grasp.physics_check import PhysicsCheck, choose, mujoco_held
+from cagepipe.grasp.physics_check import PhysicsCheck, choose, mujoco_held, refutes
 from cagepipe.physics.pick import PhysicsSettings
 from cagepipe.robustness.objects import DEMO_DIAMETER_MM
 from cagepipe.shapes.demo import DEMO_OUTLINES, fit_circle
@@ -53,4 +55,34 @@ def test_a_chance_plan_whose_choice_slips_in_mujoco_is_refused(monkeypatch):
     slipped = plan_chance(block, HAND, bound_mm=0.5, options=checked, physics=SETTINGS)
     assert not slipped.accepted and slipped.success == sure.success
     assert (slipped.physics_held, slipped.physics_picks) == (0, 2)
-    assert "slipped in MuJoCo" in slipped.reason and "MuJoCo held 0/2" in slipped.reason
+    assert "slipped in MuJoCo too often" in slipped.reason and "MuJoCo held 0/2" in slipped.reason
+
+
+def test_the_check_refuses_only_slips_that_reject_min_success():
+    # P(at most h of 8 | 0.9): 7 → 0.57, 6 → 0.19, 5 → 0.038
+    assert [refutes(h, 8, 0.9, 0.05) for h in (8, 7, 6, 5, 0)] == [False, False, False, True, True]
+    assert [refutes(h, 8, 0.9, 1.0) for h in (8, 7)] == [False, True]  # level 1: any slip
+    assert not refutes(0, 0, 0.9, 1.0)  # nothing simulated
+
+
+def test_a_plan_that_slipped_once_in_eight_is_refused_only_at_level_one(monkeypatch):
+    from cagepipe.grasp import physics_check
+
+    block = Polygon(np.array([[280, -20], [320, -20], [320, 20], [280, 20]], dtype=float))
+    picks = iter([False] + [True] * 100)  # the first pick slips, every later one holds
+    monkeypatch.setattr(physics_check, "mujoco_held", lambda *a: next(picks))
+    fast = {"samples": 8, "confirm_samples": 40, "n_orientations": 4,
+            "physics_candidates": 1, "physics_samples": 8}  # fmt: skip
+    tested = plan_chance(block, HAND, bound_mm=0.5, options=ChanceOptions(**fast),
+                         physics=SETTINGS)  # fmt: skip
+    assert tested.accepted and (tested.physics_held, tested.physics_picks) == (7, 8)
+    picks = iter([False] + [True] * 100)
+    strict = plan_chance(block, HAND, bound_mm=0.5, physics=SETTINGS,
+                         options=ChanceOptions(**fast, physics_alpha=1.0))  # fmt: skip
+    assert not strict.accepted and "slipped in MuJoCo too often" in strict.reason
+
+
+def test_a_check_level_outside_zero_to_one_is_refused_by_name():
+    for alpha in (0.0, 1.5, float("nan")):
+        with pytest.raises(PlanError, match=r"plan\.chance_physics_alpha must be in \(0, 1\]"):
+            ChanceOptions(physics_alpha=alpha)

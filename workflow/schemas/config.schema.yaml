@@ -307,6 +307,14 @@ properties:
         minimum: 1
         maximum: 100
         default: 8
+      chance_physics_alpha:
+        description: >-
+          level of the check's one-sided binomial test: a choice whose MuJoCo holds reject
+          success >= min_success at this level is refused (1: refused at any slip)
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        default: 0.05
   certify:
     description: certification where a verdict drives a robot (plans, cage --certify)
     type: object
@@ -632,6 +640,14 @@ properties:
         minimum: 1
         maximum: 100
         default: 8
+      chance_physics_alpha:
+        description: >-
+          level of the check's one-sided binomial test: a choice whose MuJoCo holds reject
+          success >= min_success at this level is refused (1: refused at any slip)
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        default: 0.05
       control_error_mm:
         description: bound of the uniform control error in x and in y of the combined condition
         type: number
