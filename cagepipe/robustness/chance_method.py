@@ -25,8 +25,10 @@ from cagepipe.robustness.scoring import score_physics
 METHOD = "caging_chance"
 CONTROLLED = "caging_chance (control error)"
 """Key of the method's plan for the combined condition, whose samples carry its control error."""
-COLUMNS = ("chance_success", "chance_low", "chance_high", "chance_kind", "observed_success")
-"""Trial-table columns of the method (null for the other methods)."""
+COLUMNS = ("chance_success", "chance_low", "chance_high", "chance_kind", "observed_success",
+           "chance_physics_held", "chance_physics_picks")  # fmt: skip
+"""Trial-table columns of the method (null for the other methods): the estimate, its interval,
+the candidate's kind, the executed outcome, the MuJoCo check's held and simulated picks."""
 
 
 def plan_method(
@@ -76,4 +78,6 @@ def columns(chance: ChancePlan | None, observed: bool | None) -> dict:
         "chance_high": high,
         "chance_kind": chance.kind,
         "observed_success": observed,
+        "chance_physics_held": chance.physics_held,
+        "chance_physics_picks": chance.physics_picks,
     }
