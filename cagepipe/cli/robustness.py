@@ -42,7 +42,8 @@ def robustness_options(args: argparse.Namespace) -> robustness.RobustnessOptions
 def run_robustness(args: argparse.Namespace) -> int:
     """`cagepipe robustness objects|run|summarise`: the noise-robustness experiment."""
     if args.action == "summarise":
-        table = robustness.summarise(args.trials, args.out_dir, n_boot=args.n_boot)
+        table = robustness.summarise(args.trials, args.out_dir, n_boot=args.n_boot,
+                                     min_success=args.min_success)  # fmt: skip
         print(table.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
         return 0
     options = robustness_options(args)
@@ -256,5 +257,12 @@ def _add_robustness(sub: argparse._SubParsersAction) -> None:
         default=2000,
         metavar="N",
         help="bootstrap resamples (2000)",
+    )
+    summ.add_argument(
+        "--min-success",
+        type=number(0, 1),
+        default=0.9,
+        metavar="P",
+        help="the run's caging_chance acceptance level, for check_levels.csv (0.9)",
     )
     p.set_defaults(handler=run_robustness)

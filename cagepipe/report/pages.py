@@ -24,6 +24,7 @@ from cagepipe.files import output_set, write_text
 from cagepipe.report.markdown import need, pct, read_csv, table
 from cagepipe.report.robustness_sections import (
     calibration_section,
+    check_levels_section,
     paired_section,
     robustness_rates_section,
     run_extent,
@@ -232,6 +233,10 @@ def _robustness(experiment: str) -> Callable[[Path], list[str]]:
             "## Calibration of the chance planner",
             "",
             *calibration_section(folder / "calibration.csv"),
+            "",
+            "## The chance planner's MuJoCo check level",
+            "",
+            *check_levels_section(folder / "check_levels.csv"),
         ]
 
     return body

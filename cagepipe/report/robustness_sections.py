@@ -84,6 +84,38 @@ def calibration_section(path: Path) -> list[str]:
     ]
 
 
+HEADLINE = (("shape", 1.0), ("combined", 1.0))
+
+
+def check_levels_section(path: Path, *, conditions=HEADLINE) -> list[str]:
+    """`check_levels.csv` in the headline conditions: caging_chance's rates at each level of
+    its MuJoCo check, and its McNemar p-values against the rivals."""
+    if not path.is_file():
+        return ["No check levels: this run's summary predates them."]
+    df = read_csv(path)
+    if df.empty:
+        return ["No caging_chance trial has an observed outcome."]
+    rivals = [c.removeprefix("p_") for c in df.columns if c.startswith("p_")]
+    keep = df[[(r.condition, r.level) in conditions for r in df.itertuples()]]
+    rows = [
+        [f"{r.alpha:g}", _condition_label(r.condition, r.level, "physics"),
+         pct(r.accepted_rate), pct(r.success_given_accepted), pct(r.unsafe_rate),
+         pct(r.success_rate), *(f"{getattr(r, 'p_' + m):.2g}" for m in rivals)]
+        for r in keep.itertuples()
+    ]  # fmt: skip
+    header = ["level", "condition", "accepted", "given accepted", "unsafe", "success"]
+    header += [f"p vs {m}" for m in rivals]
+    return [
+        "caging_chance re-decided at each level of its MuJoCo check "
+        "(`plan.chance_physics_alpha`; 1 refuses a plan at any slip): the level changes "
+        "neither the choice nor the estimate, and every chosen pre-grasp was executed, so "
+        "these rates follow exactly from the trials (`robustness.check_levels`). The last "
+        "columns are exact McNemar p-values against each rival.",
+        "",
+        *table(rows, header),
+    ]
+
+
 def _span(low: int, high: int) -> str:
     return f"{low}" if low == high else f"{low}–{high}"
 

@@ -21,6 +21,7 @@ from cagepipe.files import atomic_path
 from cagepipe.robustness.calibration import calibration, plot_calibration
 from cagepipe.robustness.chance_method import METHOD as CHANCE
 from cagepipe.robustness.chance_targets import chance_target_rows
+from cagepipe.robustness.check_levels import check_levels
 from cagepipe.robustness.conditions import CONDITIONS
 from cagepipe.robustness.figures import plot_coverage, plot_rates
 from cagepipe.robustness.scoring import METHODS, SCORINGS
@@ -273,10 +274,16 @@ def success_by_level(trials: pd.DataFrame) -> dict[str, float]:
 
 
 def summarise(
-    trial_paths: Sequence[str | Path], out_dir: str | Path, *, n_boot: int = 2000
+    trial_paths: Sequence[str | Path],
+    out_dir: str | Path,
+    *,
+    n_boot: int = 2000,
+    min_success: float = 0.9,
 ) -> pd.DataFrame:
-    """rates.csv, per_object.csv, mcnemar.csv, coverage.csv, calibration.csv, claims.csv,
-    claims.md, rates.png, coverage.png and calibration.png in `out_dir`; returns the rates."""
+    """rates.csv, per_object.csv, mcnemar.csv, coverage.csv, calibration.csv,
+    check_levels.csv (caging_chance re-decided at other check levels, with the run's
+    `min_success`), claims.csv, claims.md, rates.png, coverage.png and calibration.png in
+    `out_dir`; returns the rates."""
     trials = read_trials(trial_paths)
     out_dir = Path(out_dir)
     table = rates(trials, n_boot=n_boot)
@@ -306,4 +313,5 @@ def summarise(
     plot_coverage(curve, out_dir / "coverage.png")
     write_csv(out_dir / "calibration.csv", reliability)
     plot_calibration(reliability, out_dir / "calibration.png")
+    write_csv(out_dir / "check_levels.csv", check_levels(trials, min_success))
     return table

@@ -443,6 +443,7 @@ ROBUSTNESS_OUTPUTS = [
     "coverage.png",
     "calibration.csv",
     "calibration.png",
+    "check_levels.csv",
 ]
 
 

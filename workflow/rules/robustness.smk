@@ -67,6 +67,7 @@ rule robustness_summary:
         coverage_plot="results/{experiment}/coverage.png",
         calibration="results/{experiment}/calibration.csv",
         calibration_plot="results/{experiment}/calibration.png",
+        check_levels="results/{experiment}/check_levels.csv",
     log:
         "logs/robustness_summary/{experiment}.log",
     benchmark:
@@ -74,11 +75,13 @@ rule robustness_summary:
     params:
         folder=robustness_out_dir,
         n_boot=config["robustness"]["n_boot"],
+        min_success=config["robustness"]["min_success"],
     conda:
         "../envs/cagepipe.yaml"
     shell:
         "python -m cagepipe robustness summarise --trials {input.trials} "
-        "--out-dir {params.folder} --n-boot {params.n_boot} > {log} 2>&1"
+        "--out-dir {params.folder} --n-boot {params.n_boot} "
+        "--min-success {params.min_success} > {log} 2>&1"
 
 
 rule robustness:
