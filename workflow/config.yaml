@@ -124,6 +124,7 @@ robustness:
   control_error_deg: 2.0
   pose_jitter_mm: 10.0
   frames: 20
+  refine_outline: false  # the model-based outline fit (models the captures' simulator)
   width_step_mm: 2.0
   friction: 0.4
   approach_margin_mm: 5.0

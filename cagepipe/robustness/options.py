@@ -46,6 +46,9 @@ class RobustnessOptions:
         The object's centre is drawn uniformly within ±this of (300, 0) mm; θ uniformly.
     n_frames : int
         Frames per capture (fused by perception; >= 2 gives perception's error bound).
+    refine_outline : bool
+        Perceive with the model-based outline refinement (`sensing.outline_fit`; config
+        robustness.refine_outline). It models the same simulator that makes the captures.
     width_step_mm : float
         Step between the caging hand's open widths.
     hand : Hand
@@ -100,6 +103,7 @@ class RobustnessOptions:
     control_theta_deg: float = 2.0
     pose_jitter_mm: float = 10.0
     n_frames: int = 20
+    refine_outline: bool = False
     width_step_mm: float = 2.0
     hand: Hand = field(default_factory=Hand)
     friction: float = 0.4

@@ -101,7 +101,8 @@ def _see(obj, pose, truth, condition: Condition, seed: int, options) -> Seen:
     )
     t1 = time.perf_counter()
     try:
-        seen = perceive(capture, options=PerceptionOptions(seed=seed))
+        perception = PerceptionOptions(seed=seed, refine_outline=options.refine_outline)
+        seen = perceive(capture, options=perception)
     except CaptureError as exc:  # a capture without usable frames: no target
         seen = PerceivedPolygon("no_target", str(exc), None, None, np.nan, None, None, ())
     figures = {
@@ -117,6 +118,7 @@ def _see(obj, pose, truth, condition: Condition, seed: int, options) -> Seen:
     figures |= {
         "boundary_error_mm": boundary_error_mm(seen.polygon, truth),
         "error_bound_mm": bound,
+        "outline_method": seen.quality.get("outline_method"),
     }
     return Seen(seen.polygon, bound, "", figures, float(seen.height_mm))
 
@@ -318,6 +320,7 @@ _COLUMNS = (
     "moved_in_hand_mm",
     "perceived",
     "error_bound_mm",
+    "outline_method",
     "boundary_error_mm",
     "iou",
     "hausdorff_mm",

@@ -669,6 +669,12 @@ properties:
         minimum: 1
         maximum: 1000
         default: 20
+      refine_outline:
+        description: >-
+          perceive with the model-based outline refinement (it models the same simulator that
+          makes the captures: compare on the point sensor, docs/capture.md)
+        type: boolean
+        default: false
       width_step_mm:
         description: step between the caging hands' open widths
         type: number
