@@ -103,7 +103,13 @@ def test_default_pages_carry_the_stamp_and_the_results(results: Path, tmp_path: 
     out = tmp_path / "pages"
     written, kept = write_pages(results, out, STAMP)
     assert written == ["study", "robustness", "timings"]
-    assert kept == ["sweep_full", "certified", "certified_design", "robustness_full"]
+    assert kept == [
+        "sweep_full",
+        "certified",
+        "certified_design",
+        "robustness_full",
+        "robustness_refined",
+    ]
     for name in written:
         text = (out / f"{name}.md").read_text()
         assert "at commit abc1234def on 2026-12-18" in text.splitlines()[2]

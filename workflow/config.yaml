@@ -138,3 +138,5 @@ robustness_full:
   random_per_group: 30
   mpeg7_shapes: 60
   captures: 1
+robustness_refined:  # the default set, perceived with the outline fit (models the captures' simulator)
+  refine_outline: true

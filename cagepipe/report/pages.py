@@ -335,6 +335,18 @@ PAGES = (
         True,
         _robustness("robustness_full"),
     ),
+    Page(
+        "robustness_refined",
+        "Robustness, perceived with the outline fit (target `robustness_refined`)",
+        (
+            "robustness_refined/claims.csv",
+            "robustness_refined/rates.csv",
+            "robustness_refined/mcnemar.csv",
+            "robustness_refined/calibration.csv",
+        ),
+        True,
+        _robustness("robustness_refined"),
+    ),
 )
 """Every page, the default target's first."""
 

@@ -385,14 +385,15 @@ def plan_targets():
 # --- robustness under SR4000 noise ------------------------------------------------
 
 
-ROBUSTNESS_EXPERIMENTS = ("robustness", "robustness_full")
+ROBUSTNESS_EXPERIMENTS = ("robustness", "robustness_full", "robustness_refined")
 
 
 def robustness_section(experiment):
-    """The robustness section, with the `robustness_full` overrides for the full experiment."""
+    """The robustness section, with an experiment's overrides (config sections
+    `robustness_full`, `robustness_refined`)."""
     section = dict(config["robustness"])
-    if experiment == "robustness_full":
-        section.update(config.get("robustness_full", {}))
+    if experiment != "robustness":
+        section.update(config.get(experiment, {}))
     return section
 
 

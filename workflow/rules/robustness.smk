@@ -1,7 +1,8 @@
 # Robustness, one error factor at a time: per object, captures -> conditions (oracle, pose,
 # shape, combined) -> plans of every method -> geometric and physics scores on the true object;
 # then rates with object-clustered intervals, paired tests, coverage, claims, plots.
-# {experiment} is `robustness` (the default, small set) or `robustness_full` (the full set).
+# {experiment} is `robustness` (the default, small set), `robustness_full` (the full set) or
+# `robustness_refined` (the default set perceived with the model-based outline fit).
 
 
 wildcard_constraints:
@@ -92,3 +93,8 @@ rule robustness:
 rule robustness_full:
     input:
         robustness_targets("robustness_full"),
+
+
+rule robustness_refined:
+    input:
+        robustness_targets("robustness_refined"),

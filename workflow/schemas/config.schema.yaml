@@ -729,3 +729,11 @@ properties:
       random_per_group: {type: integer, minimum: 0, maximum: 1000, default: 30, description: random shapes per group a, b, c}
       mpeg7_shapes: {type: integer, minimum: 0, maximum: 1400, default: 60, description: MPEG-7 shapes, one per class}
       captures: {type: integer, minimum: 1, maximum: 1000, default: 1, description: captures per object}
+  robustness_refined:
+    description: >-
+      overrides of the robustness section for target robustness_refined
+      (results/robustness_refined/): the default set, perceived with the model-based outline fit
+    type: object
+    default: {}
+    properties:
+      refine_outline: {type: boolean, default: true, description: perceive with the outline fit}
