@@ -1,8 +1,8 @@
 """The result pages of docs/results/, written from a results/ tree.
 
 One Markdown page per run: the default target's `study`, `robustness` and `timings` (Snakemake's
-benchmark TSVs), and the long runs' `sweep_full`, `certified`, `certified_design` and
-`robustness_full`. Every page opens with a stamp: the commit of the checkout that wrote it, the
+benchmark TSVs), and the long runs' `sweep_full`, `certified`, `certified_design`,
+`robustness_full` and `robustness_refined`. Every page opens with a stamp: the commit of the checkout that wrote it, the
 date it was written and the date of its newest input. A default page whose inputs are missing is
 an error; a long run's page is written only when its results exist, so the last page of a long
 run stays until the run is made again. Pages are written atomically, all together.
@@ -145,7 +145,7 @@ def timings_section(benchmarks: Path) -> list[str]:
     return [*lines, "", f"All jobs: {duration(wall_all)} wall summed, {duration(cpu_all)} CPU."]
 
 
-EXPERIMENTS = ("robustness", "robustness_full")
+EXPERIMENTS = ("robustness", "robustness_full", "robustness_refined")
 """Sub-folders of a rule's benchmarks that name an experiment, timed apart."""
 
 
