@@ -2,10 +2,11 @@
 
 One Markdown page per run: the default target's `study`, `robustness` and `timings` (Snakemake's
 benchmark TSVs), and the long runs' `sweep_full`, `certified`, `certified_design`,
-`robustness_full` and `robustness_refined`. Every page opens with a stamp: the commit of the checkout that wrote it, the
-date it was written and the date of its newest input. A default page whose inputs are missing is
-an error; a long run's page is written only when its results exist, so the last page of a long
-run stays until the run is made again. Pages are written atomically, all together.
+`robustness_full` and `robustness_refined`. Every page opens with a stamp: the commit of the
+checkout that wrote it, the date it was written and the date of its newest input. A default page
+whose inputs are missing is an error; a long run's page is written only when its results exist,
+so the last page of a long run stays until the run is made again. Pages are written atomically,
+all together.
 """
 
 from __future__ import annotations
