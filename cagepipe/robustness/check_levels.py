@@ -1,4 +1,5 @@
-"""caging_chance's rates at other levels of its MuJoCo check, re-decided from the trials.
+"""caging_chance's trials re-decided at other levels of its MuJoCo check (the table:
+`summary.check_levels`).
 
 The check's level (`plan.chance_physics_alpha`, `grasp.physics_check.refutes`) only decides
 whether the chosen pre-grasp is refused: it changes neither the choice nor the estimate, and
@@ -21,12 +22,11 @@ import pandas as pd
 
 from cagepipe.grasp.physics_check import refutes
 from cagepipe.robustness.chance_method import METHOD
-from cagepipe.stats import mcnemar
 
 LEVELS = (1.0, 0.2, 0.05, 0.01)
 """Check levels tabulated (1: a plan is refused at any slip)."""
 RIVALS = ("caging_wide", "caging_square", "antipodal")
-_PAIR = ["object", "capture", "condition", "level"]
+"""The methods caging_chance is tested against at each level."""
 
 
 def check_picks(chance: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
@@ -51,33 +51,3 @@ def at_level(trials: pd.DataFrame, alpha: float, min_success: float) -> pd.DataF
     chance["accepted"] = accepted
     chance["physics_success"] = accepted & executed
     return chance
-
-
-def check_levels(trials: pd.DataFrame, min_success: float) -> pd.DataFrame:
-    """Per check level, condition and level: trials, accepted / success given accepted /
-    unsafe / success rates of caging_chance, and its paired McNemar tests against each rival
-    (`only_chance_{rival}`, `only_{rival}`, `p_{rival}`). Empty without caging_chance physics
-    trials."""
-    chance_trials = trials[trials["method"] == METHOD]
-    if chance_trials.empty or chance_trials["observed_success"].isna().all():
-        return pd.DataFrame()
-    rivals = trials[trials["method"].isin(RIVALS) & trials["physics_success"].notna()]
-    rows = []
-    for alpha in LEVELS:
-        chance = at_level(trials, alpha, min_success)
-        for (condition, level), group in chance.groupby(["condition", "level"], sort=False):
-            acc, ok = group["accepted"], group["physics_success"]
-            row = {"alpha": alpha, "condition": condition, "level": level, "n": len(group),
-                   "accepted_rate": acc.mean(),
-                   "success_given_accepted": ok.sum() / acc.sum() if acc.any() else np.nan,
-                   "unsafe_rate": (acc & ~ok).mean(), "success_rate": ok.mean()}  # fmt: skip
-            for rival in RIVALS:
-                other = rivals[rivals["method"] == rival][[*_PAIR, "physics_success"]]
-                paired = group[[*_PAIR, "physics_success"]].merge(
-                    other, on=_PAIR, suffixes=("", "_rival")
-                )
-                test = mcnemar(paired["physics_success"], paired["physics_success_rival"])
-                row |= {f"only_chance_{rival}": test.only_a, f"only_{rival}": test.only_b,
-                        f"p_{rival}": test.p_value}  # fmt: skip
-            rows.append(row)
-    return pd.DataFrame(rows)

@@ -21,7 +21,7 @@ from cagepipe.files import atomic_path
 from cagepipe.robustness.calibration import calibration, plot_calibration
 from cagepipe.robustness.chance_method import METHOD as CHANCE
 from cagepipe.robustness.chance_targets import chance_target_rows
-from cagepipe.robustness.check_levels import check_levels
+from cagepipe.robustness.check_levels import LEVELS, RIVALS, at_level
 from cagepipe.robustness.conditions import CONDITIONS
 from cagepipe.robustness.figures import plot_coverage, plot_rates
 from cagepipe.robustness.scoring import METHODS, SCORINGS
@@ -111,6 +111,36 @@ def paired_tests(
                 }
             )  # fmt: skip
     return _order(pd.DataFrame(out)) if out else pd.DataFrame()
+
+
+def check_levels(trials: pd.DataFrame, min_success: float) -> pd.DataFrame:
+    """Per check level (`check_levels.LEVELS`), condition and level: trials, accepted /
+    success given accepted / unsafe / success rates of caging_chance re-decided at that level
+    (`check_levels.at_level`), and its physics McNemar tests against each rival
+    (`only_chance_{rival}`, `only_{rival}`, `p_{rival}`; `paired_tests`). Empty without
+    caging_chance physics trials."""
+    chance_trials = trials[trials["method"] == CHANCE]
+    if chance_trials.empty or chance_trials["observed_success"].isna().all():
+        return pd.DataFrame()
+    rivals = trials[trials["method"].isin(RIVALS)]
+    rows = []
+    for alpha in LEVELS:
+        chance = at_level(trials, alpha, min_success)
+        tests = paired_tests(pd.concat([rivals, chance], ignore_index=True), (CHANCE,))
+        tests = tests[tests["scoring"] == "physics"].set_index(["condition", "level", "method"])
+        for (condition, level), group in chance.groupby(["condition", "level"], sort=False):
+            acc, ok = group["accepted"], group["physics_success"]
+            row = {"alpha": alpha, "condition": condition, "level": level, "n": len(group),
+                   "accepted_rate": acc.mean(),
+                   "success_given_accepted": ok.sum() / acc.sum() if acc.any() else np.nan,
+                   "unsafe_rate": (acc & ~ok).mean(), "success_rate": ok.mean()}  # fmt: skip
+            for rival in RIVALS:
+                test = tests.loc[(condition, level, rival)]
+                row |= {f"only_chance_{rival}": test["only_reference"],
+                        f"only_{rival}": test["only_method"],
+                        f"p_{rival}": test["p_value"]}  # fmt: skip
+            rows.append(row)
+    return pd.DataFrame(rows)
 
 
 def coverage(trials: pd.DataFrame, thresholds_mm: Sequence[float] | None = None) -> pd.DataFrame:

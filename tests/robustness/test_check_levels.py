@@ -4,7 +4,8 @@ successes follow the executed outcome, and the rivals are paired by trial."""
 import pandas as pd
 import pytest
 
-from cagepipe.robustness.check_levels import at_level, check_levels
+from cagepipe.robustness.check_levels import at_level
+from cagepipe.robustness.summary import check_levels
 
 # (chance_low, held, picks, executed outcome) of four caging_chance trials
 CHANCE = [(0.95, 7, 8, True), (0.95, 5, 8, True), (0.80, 8, 8, True), (0.95, 8, 8, False)]
@@ -15,6 +16,7 @@ def _trials(with_columns=True):
     for i, (low, held, picks, executed) in enumerate(CHANCE):
         row = {"object": f"o{i}", "capture": 0, "condition": "shape", "level": 1.0,
                "method": "caging_chance", "chance_low": low, "observed_success": executed,
+               "geometric_success": None, "physics_success": False,
                "accepted": held == picks and low >= 0.9,
                "reason": f"refused: estimated …, MuJoCo held {held}/{picks}); …"}  # fmt: skip
         if with_columns:
@@ -22,7 +24,8 @@ def _trials(with_columns=True):
         rows.append(row)
         for rival in ("caging_wide", "caging_square", "antipodal"):
             rows.append({"object": f"o{i}", "capture": 0, "condition": "shape", "level": 1.0,
-                         "method": rival, "physics_success": i == 3})  # fmt: skip
+                         "method": rival, "geometric_success": None,
+                         "physics_success": i == 3})  # fmt: skip
     df = pd.DataFrame(rows)
     df["observed_success"] = df["observed_success"].astype("boolean")
     return df

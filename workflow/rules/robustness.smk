@@ -76,7 +76,7 @@ rule robustness_summary:
     params:
         folder=robustness_out_dir,
         n_boot=config["robustness"]["n_boot"],
-        min_success=config["robustness"]["min_success"],
+        min_success=lambda wildcards: robustness_section(wildcards.experiment)["min_success"],
     conda:
         "../envs/cagepipe.yaml"
     shell:
