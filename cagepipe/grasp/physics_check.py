@@ -60,7 +60,7 @@ def mujoco_held(
     try:
         polygon = Polygon(np.asarray(outline.exterior.coords)[:-1])
         path = straight_pick(x, y, theta, pregrasp_width_mm=width,
-                             grasp_width_mm=hand.width_min_mm)  # fmt: skip
+                             grasp_width_mm=hand.width_min_mm, hold_s=settings.hold_s)  # fmt: skip
         outcome = run_pick(polygon, settings.hand_model(hand), path, (x, y, theta, width),
                            settings).outcome  # fmt: skip
     except CagepipeError:

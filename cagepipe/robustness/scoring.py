@@ -190,7 +190,6 @@ def score_physics(
     `q_table` = (x_mm, y_mm, θ_rad) open to `pregrasp_width_mm`, squeezing towards
     `grasp_width_mm` (force-limited, with the settings' overtravel), lifting and holding."""
     x, y, theta = (float(v) for v in q_table)
-    path = straight_pick(
-        x, y, theta, pregrasp_width_mm=pregrasp_width_mm, grasp_width_mm=grasp_width_mm
-    )
+    path = straight_pick(x, y, theta, pregrasp_width_mm=pregrasp_width_mm,
+                         grasp_width_mm=grasp_width_mm, hold_s=settings.hold_s)  # fmt: skip
     return run_pick(truth, hand, path, (x, y, theta, pregrasp_width_mm), settings).outcome

@@ -1,6 +1,8 @@
 """The chance planner's MuJoCo check: a squeeze the outcome model calls held but that slips
 in MuJoCo is not chosen, and a plan whose choice slipped too often is refused."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -10,7 +12,9 @@ from cagepipe.geometry.polygon import Polygon
 from cagepipe.grasp.chance import ChanceOptions, plan_chance
 from cagepipe.grasp.outcome_model import predict
 from cagepipe.grasp.physics_check import PhysicsCheck, choose, mujoco_held, refutes
+from cagepipe.physics.outcome import SLIPPED
 from cagepipe.physics.pick import PhysicsSettings
+from cagepipe.robustness.scoring import score_physics
 from cagepipe.robustness.objects import DEMO_DIAMETER_MM
 from cagepipe.shapes.demo import DEMO_OUTLINES, fit_circle
 
@@ -28,6 +32,17 @@ def test_the_outcome_model_calls_held_a_squeeze_that_slips_in_mujoco():
     assert held[:, 0].tolist() == [True, True]
     assert not mujoco_held(TRUTH.geometry, HAND, SLIPS, SETTINGS)
     assert mujoco_held(TRUTH.geometry, HAND, HOLDS, SETTINGS)
+
+
+def test_the_check_and_the_scorer_hold_as_long_as_the_settings_say():
+    """A slip shows only when the hold is long enough: 0.2 s is too short for SLIPS to slip."""
+    short = dataclasses.replace(SETTINGS, hold_s=0.2)
+    assert mujoco_held(TRUTH.geometry, HAND, SLIPS, short)
+    assert not mujoco_held(TRUTH.geometry, HAND, SLIPS, SETTINGS)
+    picks = [score_physics(TRUTH, s.hand_model(HAND), SLIPS[:3], SLIPS[3], HAND.width_min_mm, s)
+             for s in (short, SETTINGS)]  # fmt: skip
+    assert picks[1].simulated_s - picks[0].simulated_s == pytest.approx(0.8, abs=0.02)
+    assert picks[0].held and picks[1].failure == SLIPPED
 
 
 def test_the_check_passes_over_the_best_ranked_candidate_when_it_slips():
