@@ -14,8 +14,8 @@ from cagepipe.grasp.outcome_model import predict
 from cagepipe.grasp.physics_check import PhysicsCheck, choose, mujoco_held, refutes
 from cagepipe.physics.outcome import SLIPPED
 from cagepipe.physics.pick import PhysicsSettings
-from cagepipe.robustness.scoring import score_physics
 from cagepipe.robustness.objects import DEMO_DIAMETER_MM
+from cagepipe.robustness.scoring import score_physics
 from cagepipe.shapes.demo import DEMO_OUTLINES, fit_circle
 
 HAND = Hand()
