@@ -108,7 +108,7 @@ robustness:
   random_seed: 8
   mpeg7_shapes: 4
   mpeg7_seed: 8
-  captures: 2
+  captures: 1
   noise_levels: [0.0, 1.0, 2.0]
   pose_errors_mm: [0.0, 2.0, 4.0, 7.0]
   combined_level: 1.0

@@ -95,7 +95,7 @@ class RobustnessOptions:
         "frames": "n_frames",
     }
 
-    captures: int = 2
+    captures: int = 1
     noise_levels: tuple[float, ...] = (0.0, 1.0, 2.0)
     pose_errors_mm: tuple[float, ...] = (0.0, 2.0, 4.0, 7.0)
     combined_level: float = 1.0

@@ -86,7 +86,26 @@ class TrialRecord:
     reason: str
 
 
-def _see(obj, pose, truth, condition: Condition, seed: int, options) -> Seen:
+def capture_draw(
+    obj: TargetObject, options: RobustnessOptions, capture: int
+) -> tuple[np.ndarray, ExecutionDraw, int]:
+    """(pose (x_mm, y_mm, θ_rad) on the plate, unit execution draw, capture seed) of capture
+    number `capture` of `obj`: seeded by the experiment's seed, the object's id and the number."""
+    draw = np.random.default_rng([options.seed, zlib.crc32(obj.id.encode()), capture])
+    pose = np.array(
+        [
+            TABLE_XY_MM[0] + draw.uniform(-1, 1) * options.pose_jitter_mm,
+            TABLE_XY_MM[1] + draw.uniform(-1, 1) * options.pose_jitter_mm,
+            draw.uniform(0, 2 * np.pi),
+        ]
+    )
+    unit = ExecutionDraw.draw(draw)
+    return pose, unit, int(draw.integers(2**31))
+
+
+def see(obj, pose, truth, condition: Condition, seed: int, options) -> Seen:
+    """What the methods plan on in `condition`: the true polygon, or the polygon perceived from
+    a simulated capture (seed `seed`) at its noise scale, with perception's figures."""
     if condition.noise is None:
         return Seen(truth, 0.0, "", {}, obj.height_mm)
     t0 = time.perf_counter()
@@ -137,23 +156,14 @@ def run_object(
     rows, failures = [], []
     base = zlib.crc32(obj.id.encode())
     for c in range(options.captures):
-        draw = np.random.default_rng([options.seed, base, c])
-        pose = np.array(
-            [
-                TABLE_XY_MM[0] + draw.uniform(-1, 1) * options.pose_jitter_mm,
-                TABLE_XY_MM[1] + draw.uniform(-1, 1) * options.pose_jitter_mm,
-                draw.uniform(0, 2 * np.pi),
-            ]
-        )
-        unit = ExecutionDraw.draw(draw)
-        capture_seed = int(draw.integers(2**31))
+        pose, unit, capture_seed = capture_draw(obj, options, c)
         truth = obj.polygon.transformed(*pose)
         settings_c = PhysicsSettings(object_height_mm=obj.height_mm)
         cache: dict[float | None, tuple[Seen, dict[str, PlannedGrasp]]] = {}
         true_cages = {}
         for condition in conditions(options):
             if condition.noise not in cache:
-                seen = _see(obj, pose, truth, condition, capture_seed, options)
+                seen = see(obj, pose, truth, condition, capture_seed, options)
                 rng = np.random.default_rng([options.seed, base, c, 1])
                 controlled = condition.noise == options.combined_level
                 cache[condition.noise] = (

@@ -433,7 +433,7 @@ def test_workflow_object_ids_are_the_object_sets_ids():
 
 def test_refine_outline_perceives_with_the_model_based_fit_and_says_so():
     from cagepipe.robustness.conditions import Condition
-    from cagepipe.robustness.trials import _see
+    from cagepipe.robustness.trials import see
 
     box = {o.id: o for o in robustness.object_set(n_mpeg7=0, random_per_group=0)}["demo-box"]
     pose = np.array([300.0, 0.0, 0.3])
@@ -442,7 +442,7 @@ def test_refine_outline_perceives_with_the_model_based_fit_and_says_so():
     methods = {}
     for refine in (False, True):
         options = robustness.RobustnessOptions(refine_outline=refine, n_frames=8)
-        seen = _see(box, pose, truth, shape_1x, 7, options)
+        seen = see(box, pose, truth, shape_1x, 7, options)
         methods[refine] = (seen.figures["outline_method"], seen.figures["iou"])
     assert methods[False][0] == "fallback" and methods[True][0] == "refined"
     assert methods[True][1] > methods[False][1]  # the fit recovers the box's corners

@@ -578,7 +578,7 @@ properties:
         type: integer
         minimum: 1
         maximum: 1000
-        default: 2
+        default: 1
       noise_levels:
         description: SR4000 noise scales of the shape condition (1 - the datasheet figures)
         type: array
