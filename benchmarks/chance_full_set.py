@@ -6,12 +6,13 @@ experiment perceives it (`trials.see`), with the certified plan's proven cages a
 (`chance_method.plan_method`), and the chosen pre-grasp picked in MuJoCo on the TRUE object with
 the condition's execution error (`chance_method.observed_success`). These are the trials of
 caging_chance in `snakemake robustness_full` (2 h 15 min), without the other methods and the
-other conditions (about 25 min on 2 cores), so a change of the chance planner can be measured
+other conditions (about 20 min on 2 cores), so a change of the chance planner can be measured
 on the headline conditions before the full run. Prints, per condition, acceptance, success
 given accepted, the unsafe share (accepted, then failed), unconditional success, the failure
 causes and the median plan CPU time; `--out` writes the rows as CSV.
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/chance_full_set.py [--processes 2] [--out F]
+        [--only ID ...]
 """
 
 from __future__ import annotations
@@ -94,12 +95,15 @@ def main() -> None:
     ap.add_argument("--processes", type=int, default=2)
     ap.add_argument("--mpeg7-dir", type=Path, default=MPEG7)
     ap.add_argument("--out", type=Path, default=None, help="the rows as CSV")
+    ap.add_argument("--only", nargs="+", default=None, metavar="ID", help="these objects only")
     args = ap.parse_args()
     o = full_set_options()
     objects = robustness.object_set(
         demo=o.demo_objects, random_per_group=o.random_per_group, random_seed=o.random_seed,
         n_mpeg7=o.mpeg7_shapes, mpeg7_dir=args.mpeg7_dir, mpeg7_seed=o.mpeg7_seed,
     )  # fmt: skip
+    if args.only:
+        objects = [obj for obj in objects if obj.id in args.only]
     with Pool(args.processes) as pool:
         rows = [r for rs in pool.imap_unordered(trials, objects) for r in rs]
     table = pd.DataFrame(rows).sort_values(["condition", "object"])
