@@ -4,7 +4,7 @@ The full object set (config sections `robustness` and `robustness_full`), one ca
 seeded as the experiment seeds it (`robustness.trials.capture_draw`), perceived as the
 experiment perceives it (`trials.see`), with the certified plan's proven cages as candidates
 (`chance_method.plan_method`), and the chosen pre-grasp picked in MuJoCo on the TRUE object with
-the condition's execution error (`chance_method.observed_success`). These are the trials of
+the condition's execution error (`scoring.score_physics`). These are the trials of
 caging_chance in `snakemake robustness_full` (2 h 15 min), without the other methods and the
 other conditions (about 20 min on 2 cores), so a change of the chance planner can be measured
 on the headline conditions before the full run. Prints, per condition, acceptance, success
@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from functools import partial
 from multiprocessing import Pool
 from pathlib import Path
 
@@ -50,9 +51,8 @@ def full_set_options() -> robustness.RobustnessOptions:
     return robustness_options(argparse.Namespace(options=text))
 
 
-def trials(obj) -> list[dict]:
+def trials(obj, options: robustness.RobustnessOptions) -> list[dict]:
     """caging_chance's trials of `obj` at shape 1× and combined 1× (capture 0)."""
-    options = full_set_options()
     hand = options.hand
     pose, unit, seed = capture_draw(obj, options, 0)
     truth = obj.polygon.transformed(*pose)
@@ -105,7 +105,7 @@ def main() -> None:
     if args.only:
         objects = [obj for obj in objects if obj.id in args.only]
     with Pool(args.processes) as pool:
-        rows = [r for rs in pool.imap_unordered(trials, objects) for r in rs]
+        rows = [r for rs in pool.imap_unordered(partial(trials, options=o), objects) for r in rs]
     table = pd.DataFrame(rows).sort_values(["condition", "object"])
     if args.out:
         table.to_csv(args.out, index=False)

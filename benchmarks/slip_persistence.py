@@ -20,18 +20,11 @@ import argparse
 import numpy as np
 
 from cagepipe.arm.pick_path import straight_pick
-from cagepipe.physics.outcome import SLIPPED, _in_hand
+from cagepipe.physics.outcome import SLIPPED, motion_in_hand_mm
 from cagepipe.physics.pick import PhysicsSettings, run_pick
 from cagepipe.robustness.objects import read_objects
 from cagepipe.robustness.options import RobustnessOptions
 from cagepipe.robustness.trials import read_trials
-
-
-def motion_mm(sim, t0_s: float, t1_s: float) -> float:
-    """Largest distance (mm) of the object in the hand frame from where it was at t0_s."""
-    i0, i1 = sim.index(t0_s), sim.index(t1_s)
-    start = _in_hand(sim, i0)[0]
-    return max(float(np.linalg.norm(_in_hand(sim, i)[0] - start)) for i in range(i0, i1 + 1))
 
 
 def main() -> None:
@@ -60,8 +53,9 @@ def main() -> None:
             truth, settings.hand_model(hand), path, (*q, t.width_mm), settings
         ).simulation
         start = path.phase("hold").start_s
-        first.append(motion_mm(sim, start, start + 1.0))
-        later.append(motion_mm(sim, start + 1.0, start + args.hold))
+        one_s, end = (sim.index(start + t) for t in (1.0, args.hold))
+        first.append(motion_in_hand_mm(sim, sim.index(start), one_s))
+        later.append(motion_in_hand_mm(sim, one_s, end))
     first, later = np.array(first), np.array(later)
     print(
         f"{len(first)} slipped trials of {', '.join(args.method)}: in the first 1 s of the hold "

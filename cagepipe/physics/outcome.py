@@ -145,6 +145,14 @@ def _in_hand(sim: Simulation, i: int) -> tuple[np.ndarray, float]:
     return p, float(np.arctan2(rel[1, 0], rel[0, 0]))
 
 
+def motion_in_hand_mm(sim: Simulation, i_from: int, i_to: int) -> float:
+    """Largest distance (mm) the object moved in the hand frame over samples i_from..i_to from
+    where it was at i_from."""
+    start = _in_hand(sim, i_from)[0]
+    moved = (float(np.linalg.norm(_in_hand(sim, i)[0] - start)) for i in range(i_from, i_to + 1))
+    return max(moved, default=0.0)
+
+
 def _wrap_deg(a_rad: float) -> float:
     return float(np.degrees((a_rad + np.pi) % (2 * np.pi) - np.pi))
 
@@ -162,11 +170,7 @@ def evaluate(
     rise = float(sim.object_mm[i_top, 2] - sim.object_mm[i_grip, 2])
     hand_rise = float(sim.hand_mm[i_top, 2] - sim.hand_mm[i_grip, 2])
     lifted = abs(hand_rise - rise) <= crit.lift_tolerance_mm
-    p_top, _ = _in_hand(sim, i_top)
-    slip = max(
-        (float(np.linalg.norm(_in_hand(sim, i)[0] - p_top)) for i in range(i_top, i_end + 1)),
-        default=0.0,
-    )
+    slip = motion_in_hand_mm(sim, i_top, i_end)
     held = lifted and slip <= crit.slip_tolerance_mm
     touching = int(sim.finger_contact[i_grip].sum())
     p0, yaw0 = _in_hand(sim, 0)
