@@ -10,18 +10,21 @@ caging methods squeeze to their plan's width, which the trial table does not hol
 
     .venv/bin/python benchmarks/slip_persistence.py \
         --trials results/robustness_full/trials/*.parquet \
-        --objects results/robustness_full/objects.json [--method caging_chance] [--hold 4]
+        --objects results/robustness_full/objects.json [--method caging_chance] [--hold 4] \
+        [--noslip 0]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
 import numpy as np
 
 from cagepipe.arm.pick_path import straight_pick
 from cagepipe.physics.outcome import SLIPPED, motion_in_hand_mm
 from cagepipe.physics.pick import PhysicsSettings, run_pick
+from cagepipe.physics.scene import ContactSettings
 from cagepipe.robustness.objects import read_objects
 from cagepipe.robustness.options import RobustnessOptions
 from cagepipe.robustness.trials import read_trials
@@ -34,8 +37,11 @@ def main() -> None:
     ap.add_argument("--method", nargs="+", default=["caging_chance"],
                     choices=["caging_chance", "antipodal"])  # fmt: skip
     ap.add_argument("--hold", type=float, default=4.0, help="hold (s, > 1)")
+    ap.add_argument("--noslip", type=int, default=ContactSettings().noslip_iterations,
+                    help="MuJoCo noslip iterations (0: soft friction alone)")  # fmt: skip
     args = ap.parse_args()
     options = RobustnessOptions()
+    contact = dataclasses.replace(ContactSettings(), noslip_iterations=args.noslip)
     objects = {o.id: o for o in read_objects(args.objects)}
     trials = read_trials(args.trials)
     slipped = trials[(trials.physics_failure == SLIPPED) & trials.method.isin(args.method)]
@@ -44,7 +50,9 @@ def main() -> None:
         obj = objects[t.object]
         truth = obj.polygon.transformed(t.pose_x_mm, t.pose_y_mm, t.pose_theta_rad)
         hand = options.jaw if t.method == "antipodal" else options.hand
-        settings = PhysicsSettings(object_height_mm=obj.height_mm, hold_s=args.hold)
+        settings = PhysicsSettings(
+            contact=contact, object_height_mm=obj.height_mm, hold_s=args.hold
+        )
         q = (t.plan_x_mm + t.error_x_mm, t.plan_y_mm + t.error_y_mm,
              t.plan_theta_rad + t.error_theta_rad)  # fmt: skip
         path = straight_pick(*q, pregrasp_width_mm=t.width_mm, grasp_width_mm=hand.width_min_mm,

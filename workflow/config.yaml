@@ -64,6 +64,7 @@ replay:
     condim: 4
     friction: 0.5
     torsional_friction_m: 0.001
+    noslip_iterations: 10
     object_height_mm: 30.0
     density_kg_m3: 700.0
     force_limit_n: 20.0
@@ -134,9 +135,10 @@ robustness:
   grid_extent_mm: 130.0
   seed: 0
   max_failure_logs: 60
-robustness_full:
+robustness_full:  # the target conditions on 155 objects; the noise sweep is the default set's
   random_per_group: 30
   mpeg7_shapes: 60
   captures: 1
+  noise_levels: [1.0]
 robustness_refined:  # the default set, perceived with the outline fit (models the captures' simulator)
   refine_outline: true

@@ -60,6 +60,10 @@ class ContactSettings:
         Sliding friction coefficient μ of every contact (finger–object, object–plate).
     torsional_friction_m : float
         Torsional friction (m): resists the object spinning about a contact normal.
+    noslip_iterations : int
+        Iterations of MuJoCo's noslip solver (0: off). It removes the creep that soft friction
+        still allows below the cone's limit (a held object drifting ~1 mm/s in the hand), and
+        leaves slip beyond the limit: Coulomb friction holds or slides, it does not creep.
     """
 
     timestep_s: float = 0.002
@@ -70,6 +74,7 @@ class ContactSettings:
     condim: int = 4
     friction: float = 0.5
     torsional_friction_m: float = 0.001
+    noslip_iterations: int = 10
 
     def __post_init__(self) -> None:
         if not 0 < self.timestep_s <= 0.01:
@@ -92,11 +97,16 @@ class ContactSettings:
                 f"friction must be > 0 and torsional friction >= 0, got {self.friction} and "
                 f"{self.torsional_friction_m} m"
             )
+        if not 0 <= self.noslip_iterations <= 1000:
+            raise PhysicsError(
+                f"noslip iterations must be in [0, 1000], got {self.noslip_iterations}"
+            )
 
     @classmethod
     def mujoco_defaults(cls, friction: float = 0.5) -> ContactSettings:
-        """MuJoCo's own defaults (pyramidal cone, impratio 1, solref 0.02 1, condim 3)."""
-        return cls(0.002, "pyramidal", 1.0, 0.02, 1.0, 3, friction, 0.0)
+        """MuJoCo's own defaults (pyramidal cone, impratio 1, solref 0.02 1, condim 3, no
+        noslip)."""
+        return cls(0.002, "pyramidal", 1.0, 0.02, 1.0, 3, friction, 0.0, 0)
 
 
 @dataclass(frozen=True)
@@ -323,7 +333,8 @@ def scene_xml(
     return f"""<mujoco model="cagepipe pick">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{contact.timestep_s:.9g}" cone="{contact.cone}"
-          impratio="{contact.impratio:.9g}" integrator="implicitfast" gravity="0 0 -9.81"/>
+          impratio="{contact.impratio:.9g}" noslip_iterations="{contact.noslip_iterations}"
+          integrator="implicitfast" gravity="0 0 -9.81"/>
   <asset>{"".join(meshes)}</asset>
   <worldbody>
     <geom name="plate" type="box" size="{_PLATE_HALF_M} {_PLATE_HALF_M} 0.01"

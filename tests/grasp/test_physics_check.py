@@ -14,6 +14,7 @@ from cagepipe.grasp.outcome_model import predict
 from cagepipe.grasp.physics_check import PhysicsCheck, choose, mujoco_held, refutes
 from cagepipe.physics.outcome import SLIPPED
 from cagepipe.physics.pick import PhysicsSettings
+from cagepipe.physics.scene import ContactSettings
 from cagepipe.robustness.objects import DEMO_DIAMETER_MM
 from cagepipe.robustness.scoring import score_physics
 from cagepipe.shapes.demo import DEMO_OUTLINES, fit_circle
@@ -21,7 +22,9 @@ from cagepipe.shapes.demo import DEMO_OUTLINES, fit_circle
 HAND = Hand()
 L_SHAPE, HEIGHT_MM = DEMO_OUTLINES["concave_l"]
 TRUTH = Polygon(fit_circle(L_SHAPE, DEMO_DIAMETER_MM)).transformed(305.357, 2.131, 1.778)
-SETTINGS = PhysicsSettings(object_height_mm=HEIGHT_MM)
+# Soft friction alone (noslip off), in which SLIPS creeps out of the 1 mm hold: the check's
+# mechanics do not depend on why a pick fails in MuJoCo.
+SETTINGS = PhysicsSettings(object_height_mm=HEIGHT_MM, contact=ContactSettings(noslip_iterations=0))
 # found by benchmarks/outcome_model_agreement.py: the first slips in the hold, the second holds
 SLIPS = np.array([317.671, -1.285, 2.767, 76.681])
 HOLDS = np.array([317.382, -1.556, -0.549, 59.076])

@@ -16,6 +16,8 @@ from cagepipe.grasp.plan import PLANNED, plan_grasp
 from cagepipe.physics.outcome import DROPPED, LANDED, SLIPPED, SQUEEZED_OUT
 from cagepipe.physics.pick import PhysicsSettings, run_pick
 from cagepipe.physics.scene import ContactSettings
+from cagepipe.robustness.objects import DEMO_DIAMETER_MM
+from cagepipe.shapes.demo import DEMO_OUTLINES, fit_circle
 
 SETTINGS = PhysicsSettings()
 JAW = ParallelJaw()
@@ -147,3 +149,22 @@ def test_the_configured_contact_settings_hold_where_mujoco_defaults_creep():
     crept = pick(disk(20.0), JAW, 0.0, 0.0, 0.0, 60.0, 50.0, loose).outcome
     assert held.held and held.slip_mm < 0.5
     assert crept.failure == SLIPPED and crept.slip_mm > 1.0
+
+
+def test_the_noslip_solver_stops_creep_but_not_a_slide_past_the_friction_limit():
+    """An L squeezed off-centre creeps 1.2 mm in the hold under soft friction alone (impratio
+    10, elliptic cone); with the noslip solver it holds. With μ = 0.1 and 1 N, too little to
+    carry its weight, it still drops."""
+    outline, height = DEMO_OUTLINES["concave_l"]
+    truth = Polygon(fit_circle(outline, DEMO_DIAMETER_MM)).transformed(305.357, 2.131, 1.778)
+    x, y, theta, width = 317.671, -1.285, 2.767, 76.681
+    settings = PhysicsSettings(object_height_mm=height)
+    soft = dataclasses.replace(settings, contact=ContactSettings(noslip_iterations=0))
+    weak = dataclasses.replace(settings, contact=ContactSettings(friction=0.1), force_limit_n=1.0)
+    creep, hold, drop = (
+        pick(truth, Hand(), x, y, theta, width, Hand().width_min_mm, s).outcome
+        for s in (soft, settings, weak)
+    )
+    assert creep.failure == SLIPPED and creep.slip_mm > 1.0
+    assert hold.held and hold.slip_mm < 0.2
+    assert drop.failure == DROPPED

@@ -491,6 +491,15 @@ properties:
             type: number
             minimum: 0
             default: 0.001
+          noslip_iterations:
+            description: >-
+              iterations of MuJoCo's noslip solver (0 = off, MuJoCo's default); without it
+              soft friction lets a held object creep about 1 mm/s in the hand below the
+              friction limit (benchmarks/slip_persistence.py --noslip 0)
+            type: integer
+            minimum: 0
+            maximum: 1000
+            default: 10
           object_height_mm:
             description: extrusion height of the object; an assumption (the paper gives none)
             type: number
