@@ -271,6 +271,11 @@ def convex_pieces(polygon: Polygon) -> list[np.ndarray]:
     return pieces
 
 
+_ARENA = "256M"
+"""MuJoCo's arena (reserved, not touched): the noslip solver's dense matrix is nefc² doubles, and
+a many-piece outline resting on the plate makes over 300 contacts (14 MB at 1319 rows)."""
+
+
 def _vec(values) -> str:
     return " ".join(f"{float(v):.9g}" for v in np.ravel(values))
 
@@ -332,6 +337,7 @@ def scene_xml(
     stroke = (hand.width_max_mm - hand.width_min_mm) * _MM
     return f"""<mujoco model="cagepipe pick">
   <compiler angle="radian" autolimits="true"/>
+  <size memory="{_ARENA}"/>
   <option timestep="{contact.timestep_s:.9g}" cone="{contact.cone}"
           impratio="{contact.impratio:.9g}" noslip_iterations="{contact.noslip_iterations}"
           integrator="implicitfast" gravity="0 0 -9.81"/>
