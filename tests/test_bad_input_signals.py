@@ -13,7 +13,9 @@ import json
 import random
 import re
 import signal
+import sys
 import time
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -112,6 +114,43 @@ def _whole_new_outputs(out: Path, before: dict[str, bytes], verb: str) -> bool:
         else:
             pq.read_table(out / name)
     return True
+
+
+def _callback_raising(exc: BaseException) -> None:
+    """Drop an object whose weakref callback raises `exc`: Python can only hand it to
+    `sys.unraisablehook` (as when a signal lands in the import machinery's callback)."""
+
+    class Thing:
+        pass
+
+    thing = Thing()
+    ref = weakref.ref(thing, lambda _: (_ for _ in ()).throw(exc))
+    del thing
+    assert ref() is None
+
+
+def test_a_signal_swallowed_by_a_callback_is_raised_again_without_a_traceback(capsys):
+    """A SIGINT that lands in a weakref callback is printed as "Exception ignored in ...
+    Traceback" and lost; the verb's hook raises its signal again instead."""
+    from cagepipe.cli import _deliver_again
+
+    hook = sys.unraisablehook
+    previous = signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(Terminated()))
+    try:
+        sys.unraisablehook = sys.__unraisablehook__
+        _callback_raising(KeyboardInterrupt())  # Python's own hook: printed, and lost
+        assert "Traceback" in capsys.readouterr().err
+        sys.unraisablehook = _deliver_again
+        for exc in (KeyboardInterrupt(), Terminated()):
+            with pytest.raises(type(exc)):
+                _callback_raising(exc)
+                time.sleep(1.0)  # the signal comes back 50 ms later
+        _callback_raising(ValueError("in a finaliser"))  # other errors: the default hook
+    finally:
+        sys.unraisablehook = hook
+        signal.signal(signal.SIGTERM, previous)
+    err = capsys.readouterr().err
+    assert "ValueError: in a finaliser" in err and "KeyboardInterrupt" not in err
 
 
 @pytest.mark.parametrize(

@@ -13,6 +13,7 @@ import argparse
 import importlib
 import signal
 import sys
+import threading
 import typing
 
 from cagepipe.errors import CagepipeError, one_line
@@ -68,14 +69,32 @@ def build_parser(verbs: list[str] | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+def _deliver_again(unraisable: typing.Any) -> None:
+    """`sys.unraisablehook` of a verb: a signal's exception raised where Python can only
+    print it (a weakref callback of the import machinery, a finaliser) would be printed as a
+    traceback and swallowed; its signal is raised again instead, 50 ms later from another
+    thread (raised here, it would land in this hook and be swallowed again), so that the main
+    thread ends the verb as for any signal. Other unraisable exceptions go to the default
+    hook."""
+    exc = unraisable.exc_value
+    if isinstance(exc, KeyboardInterrupt | Terminated):
+        signum = signal.SIGINT if isinstance(exc, KeyboardInterrupt) else signal.SIGTERM
+        threading.Timer(0.05, signal.raise_signal, (signum,)).start()
+        return
+    sys.__unraisablehook__(unraisable)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the process exit status. The SIGTERM handler it installs is
-    restored on return, so an in-process call leaves the caller's signal handling alone."""
+    """Entry point; returns the process exit status. The SIGTERM handler and the unraisable
+    hook it installs are restored on return, so an in-process call leaves the caller's
+    signal handling alone."""
     previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    hook, sys.unraisablehook = sys.unraisablehook, _deliver_again
     try:
         return _run(sys.argv[1:] if argv is None else argv)
     finally:
         signal.signal(signal.SIGTERM, previous)
+        sys.unraisablehook = hook
 
 
 def _run(argv: list[str]) -> int:
