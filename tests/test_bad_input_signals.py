@@ -135,6 +135,8 @@ def test_a_signal_swallowed_by_a_callback_is_raised_again_without_a_traceback(ca
     from cagepipe.cli import _deliver_again
 
     hook = sys.unraisablehook
+    # as in a verb (pytest-xdist's workers may ignore SIGINT)
+    previous_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     previous = signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(Terminated()))
     try:
         sys.unraisablehook = sys.__unraisablehook__
@@ -149,6 +151,7 @@ def test_a_signal_swallowed_by_a_callback_is_raised_again_without_a_traceback(ca
     finally:
         sys.unraisablehook = hook
         signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGINT, previous_int)
     err = capsys.readouterr().err
     assert "ValueError: in a finaliser" in err and "KeyboardInterrupt" not in err
 
