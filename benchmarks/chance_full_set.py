@@ -38,6 +38,7 @@ from cagepipe.robustness import chance_method
 from cagepipe.robustness.conditions import Condition
 from cagepipe.robustness.scoring import score_physics
 from cagepipe.robustness.trials import capture_draw, see
+from cagepipe.sensing.outline_samples import SamplerSettings
 
 ROOT = Path(__file__).resolve().parents[1]
 MPEG7 = ROOT.parent / "shared" / "data" / "mpeg7"
@@ -51,8 +52,10 @@ def full_set_options() -> robustness.RobustnessOptions:
     return robustness_options(argparse.Namespace(options=text))
 
 
-def trials(obj, options: robustness.RobustnessOptions) -> list[dict]:
-    """caging_chance's trials of `obj` at shape 1× and combined 1× (capture 0)."""
+def trials(obj, options: robustness.RobustnessOptions,
+           sampler: SamplerSettings | None = None) -> list[dict]:  # fmt: skip
+    """caging_chance's trials of `obj` at shape 1× and combined 1× (capture 0), the outline
+    sampler at `sampler` (None: its defaults)."""
     hand = options.hand
     pose, unit, seed = capture_draw(obj, options, 0)
     truth = obj.polygon.transformed(*pose)
@@ -73,7 +76,7 @@ def trials(obj, options: robustness.RobustnessOptions) -> list[dict]:
         if optimal is not None:
             c0 = time.process_time()
             plan = chance_method.plan_method(seen.polygon, seen.bound_mm, seen.height_mm, hand,
-                                             optimal, chance)  # fmt: skip
+                                             optimal, chance, sampler)  # fmt: skip
             cpu_s = time.process_time() - c0
             error = Condition(condition, level, level).error(unit, options)
             x, y, theta, width = plan.pregrasp

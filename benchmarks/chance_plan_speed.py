@@ -3,7 +3,7 @@
 Perceived polygons of the robustness objects (default object mix, one capture each at SR4000
 noise 1x, 20 frames, as the robustness experiment sees them; `outline_sample_coverage.py`'s
 cases), each planned over its error bound with the default options (K = 32 ranking samples,
-96 confirmation samples, 24 orientations x 7 openings of wide descents). The certified cages
+384 confirmation samples, 24 orientations x 7 openings of wide descents). The certified cages
 a certified plan adds as candidates (one to three) are left out: they change the candidate
 count by < 2 %, and the certified plan's own time is the `plans` stage's (plan_speed.py).
 The MuJoCo check of the choice (`grasp.physics_check`) runs as configured by default (4

@@ -86,7 +86,7 @@ plan:
   certify: true
   min_success: 0.9
   chance_samples: 32
-  chance_confirm: 96
+  chance_confirm: 384
   chance_control_mm: 0.0  # the arm's control error the chance plan's samples carry
   chance_control_deg: 0.0
   chance_physics_candidates: 4  # MuJoCo check of the best-ranked candidates (0: off)
@@ -117,7 +117,7 @@ robustness:
   n_boot: 2000
   min_success: 0.9
   chance_samples: 32
-  chance_confirm: 96
+  chance_confirm: 384
   chance_physics_candidates: 4
   chance_physics_samples: 8
   chance_physics_alpha: 0.05

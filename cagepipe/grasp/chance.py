@@ -80,7 +80,7 @@ class ChanceOptions:
 
     min_success: float = 0.9
     samples: int = 32
-    confirm_samples: int = 96
+    confirm_samples: int = 384
     n_orientations: int = 24
     opening_step_mm: float = 10.0
     seed: int = 0

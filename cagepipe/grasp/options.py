@@ -42,7 +42,7 @@ class PlanOptions:
     certify: bool = True
     min_success: float = 0.9
     chance_samples: int = 32
-    chance_confirm: int = 96
+    chance_confirm: int = 384
     chance_control_mm: float = 0.0
     chance_control_deg: float = 0.0
     chance_physics_candidates: int = 4

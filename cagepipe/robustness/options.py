@@ -125,7 +125,7 @@ class RobustnessOptions:
     n_boot: int = 2000
     min_success: float = 0.9
     chance_samples: int = 32
-    chance_confirm: int = 96
+    chance_confirm: int = 384
     chance_physics_candidates: int = 4
     chance_physics_samples: int = 8
     chance_physics_alpha: float = 0.05

@@ -94,10 +94,10 @@ def test_plan_verb_writes_a_chance_plan_in_the_plan_contract(tmp_path, capsys):
     assert content["proof"] == "cage" and chance["certified_verdict"] == "planned"
     capsys.readouterr()
     out.unlink()
-    strict = json.dumps({"plan": {"min_success": 0.99}})
+    strict = json.dumps({"plan": {"min_success": 0.995}})  # 384/384 gives 0.990
     assert main([*args, "--chance", "1.0", "--options", strict]) == 0
     content = read_plan(out)
-    assert content["verdict"] == "rejected" and "below min_success = 0.99" in content["reason"]
+    assert content["verdict"] == "rejected" and "below min_success = 0.995" in content["reason"]
     assert content["proof"] == "cage"  # the certified proof stays in the file
     capsys.readouterr()
     out.unlink()

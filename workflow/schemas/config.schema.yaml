@@ -280,7 +280,7 @@ properties:
         type: integer
         minimum: 1
         maximum: 10000
-        default: 96
+        default: 384
       chance_control_mm:
         description: >-
           bound (mm) of the arm's uniform control error in x and y that `plan --chance`'s
@@ -634,7 +634,7 @@ properties:
         type: integer
         minimum: 1
         maximum: 10000
-        default: 96
+        default: 384
       chance_physics_candidates:
         description: >-
           caging_chance simulates this many of its best-ranked candidates in MuJoCo and takes
