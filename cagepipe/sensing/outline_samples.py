@@ -19,7 +19,8 @@ percentile is 1.96 σ). Perception misses thin parts (a spike thinner than a top
 two leaves no trace), and it rounds convex corners, so the truth lies more often outside the
 perceived outline than inside: μ_out = `outward` · σ_n shifts the draws outwards. `scale`,
 `outward` and ℓ are fitted on the robustness objects (benchmarks/outline_sample_coverage.py
-measures the coverage they give).
+measures the coverage they give); benchmarks/chance_sampler_fit.py scores `scale` by the
+chance planner's outcomes on held-out objects.
 
 Samples are shapely polygons in the capture's (table) frame; a draw whose boundary crosses
 itself is repaired (a zero buffer, its largest part kept).
