@@ -30,6 +30,12 @@ from cagepipe.geometry.formation import Hand
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.physics.pick import PhysicsSettings, run_pick
 
+CHECK_TOLERANCE_MM = 0.25
+"""Douglas–Peucker tolerance of the outline samples the check picks (mm). A sample's wiggles
+(about 100 vertices) make ~30 convex pieces, and simplifying at 0.25 mm, a tenth of the
+samples' spread, leaves ~40 vertices and picks 2.6 times faster without changing outcomes
+more than MuJoCo itself does under a 0.01 mm shift (benchmarks/check_outline_simplify.py)."""
+
 
 @dataclass(frozen=True)
 class PhysicsCheck:
@@ -51,12 +57,19 @@ class PhysicsCheck:
 
 
 def mujoco_held(
-    outline: shapely.Polygon, hand: Hand, pregrasp: np.ndarray, settings: PhysicsSettings
+    outline: shapely.Polygon,
+    hand: Hand,
+    pregrasp: np.ndarray,
+    settings: PhysicsSettings,
+    *,
+    tolerance_mm: float = CHECK_TOLERANCE_MM,
 ) -> bool:
-    """Whether the MuJoCo pick of `outline` (table frame) at `pregrasp` (x_mm, y_mm, θ_rad,
-    opening_mm), squeezing to the hand's minimum, lifts and holds it; False for an outline
-    the simulator cannot take."""
+    """Whether the MuJoCo pick of `outline` (table frame), simplified at `tolerance_mm`, at
+    `pregrasp` (x_mm, y_mm, θ_rad, opening_mm), squeezing to the hand's minimum, lifts and
+    holds it; False for an outline the simulator cannot take."""
     x, y, theta, width = (float(v) for v in pregrasp)
+    if tolerance_mm > 0:
+        outline = outline.simplify(tolerance_mm)
     try:
         polygon = Polygon(np.asarray(outline.exterior.coords)[:-1])
         path = straight_pick(x, y, theta, pregrasp_width_mm=width,

@@ -5,14 +5,21 @@ import dataclasses
 
 import numpy as np
 import pytest
+import shapely
 
 from cagepipe.errors import PlanError
 from cagepipe.geometry.formation import Hand
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.grasp.chance import ChanceOptions, plan_chance
 from cagepipe.grasp.outcome_model import predict
-from cagepipe.grasp.physics_check import PhysicsCheck, choose, mujoco_held, refutes
-from cagepipe.physics.outcome import SLIPPED
+from cagepipe.grasp.physics_check import (
+    CHECK_TOLERANCE_MM,
+    PhysicsCheck,
+    choose,
+    mujoco_held,
+    refutes,
+)
+from cagepipe.physics.outcome import SLIPPED, finger_clearance_mm
 from cagepipe.physics.pick import PhysicsSettings
 from cagepipe.physics.scene import ContactSettings
 from cagepipe.robustness.objects import DEMO_DIAMETER_MM
@@ -35,6 +42,46 @@ def test_the_outcome_model_calls_held_a_squeeze_that_slips_in_mujoco():
     assert held[:, 0].tolist() == [True, True]
     assert not mujoco_held(TRUTH.geometry, HAND, SLIPS, SETTINGS)
     assert mujoco_held(TRUTH.geometry, HAND, HOLDS, SETTINGS)
+
+
+def _wiggly(outline, amplitude_mm: float, n: int = 600):
+    """`outline` resampled at n points, each moved along the boundary's normal by up to
+    ±amplitude_mm (seeded): the small concavities of an outline sample."""
+    ring = outline.exterior
+    points = np.array([ring.interpolate(d).coords[0]
+                       for d in np.linspace(0, ring.length, n, endpoint=False)])  # fmt: skip
+    tangent = np.roll(points, -1, axis=0) - np.roll(points, 1, axis=0)
+    normal = np.c_[tangent[:, 1], -tangent[:, 0]] / np.hypot(*tangent.T)[:, None]
+    shift = np.random.default_rng(0).uniform(-amplitude_mm, amplitude_mm, n)
+    return shapely.Polygon(points + shift[:, None] * normal)
+
+
+def test_the_check_simplifies_away_wiggles_but_keeps_the_slip_and_the_hold():
+    wiggly = _wiggly(TRUTH.geometry, 0.1)
+    assert len(wiggly.exterior.coords) > 500
+    assert len(wiggly.simplify(CHECK_TOLERANCE_MM).exterior.coords) < 60
+    assert not mujoco_held(wiggly, HAND, SLIPS, SETTINGS)
+    assert mujoco_held(wiggly, HAND, HOLDS, SETTINGS)
+
+
+def test_the_check_keeps_a_spike_that_lands_a_finger():
+    """A sliver 0.3 mm wide from the outline to a finger's centre lands the finger, with the
+    check's simplification as without it."""
+    model = SETTINGS.hand_model(HAND)
+    x, y, theta, width = HOLDS
+    c, s = np.cos(theta), np.sin(theta)
+    finger = model.fingers_mm(width)[0] @ np.array([[c, s], [-s, c]]) + [x, y]
+    ring = np.asarray(TRUTH.geometry.exterior.coords)[:-1]
+    near = int(np.argmin(np.hypot(*(ring - finger).T)))
+    spike = ring[near] + 1.0 * (finger - ring[near])  # up to the finger's centre
+    edge = np.roll(ring, -1, axis=0)[near] - ring[near]
+    base = ring[near] + 0.3 * edge / np.hypot(*edge)
+    spiked = shapely.Polygon(np.insert(ring, near + 1, [spike, base], axis=0))
+    assert spiked.is_valid
+    assert finger_clearance_mm(Polygon(np.asarray(spiked.exterior.coords)[:-1]), model,
+                               *HOLDS) < 0  # fmt: skip
+    assert not mujoco_held(spiked, HAND, HOLDS, SETTINGS)
+    assert mujoco_held(spiked, HAND, HOLDS, SETTINGS, tolerance_mm=0.0) is False
 
 
 def test_the_check_and_the_scorer_hold_as_long_as_the_settings_say():
