@@ -124,8 +124,10 @@ def simulate(
     data.qpos[f0 : f0 + k_fingers] = speeds * (path.width_mm[0] - hand.width_max_mm) * _MM
     data.ctrl[0] = ctrl[0]
     mujoco.mj_forward(model, data)
-    finger_of = {int(g): k for k, g in enumerate(scene.finger_geoms)}
-    object_geoms = set(scene.object_geoms.tolist())
+    finger_of = np.full(model.ngeom, -1)
+    finger_of[scene.finger_geoms] = np.arange(len(scene.finger_geoms))
+    is_object = np.zeros(model.ngeom, bool)
+    is_object[scene.object_geoms] = True
     samples = []
     wrench = np.zeros(6)
     for i in range(n + 1):
@@ -141,32 +143,32 @@ def simulate(
             mujoco.mj_forward(model, data)
         if sample:
             samples.append(
-                _sample(scene, data, t[i], q_hand[i], width, finger_of, object_geoms, wrench)
+                _sample(scene, data, t[i], q_hand[i], width, finger_of, is_object, wrench)
             )
     cols = list(zip(*samples, strict=True))
     return Simulation(*(np.array(c) for c in cols[:10]), list(cols[10]), list(cols[11]), steps=n)
 
 
-def _sample(scene: Scene, data, t, q_hand, width, finger_of: dict, object_geoms: set, wrench):
-    """One recorded state, from the positions and contacts of the last forward pass."""
+def _sample(scene: Scene, data, t, q_hand, width, finger_of, is_object, wrench):
+    """One recorded state, from the positions and contacts of the last forward pass.
+    `finger_of`: (ngeom,) finger index of each geom (-1: none); `is_object`: (ngeom,) bool."""
     k_fingers = len(scene.finger_geoms)
     contact = np.zeros(k_fingers, bool)
     points, forces = [], []
     depth = 0.0
     push = np.zeros(k_fingers)
-    for c in range(data.ncon):
-        con = data.contact[c]
-        g1, g2 = int(con.geom1), int(con.geom2)
-        finger = finger_of.get(g1, finger_of.get(g2))
-        if finger is None or not ({g1, g2} & object_geoms) or con.efc_address < 0:
-            continue
-        mujoco.mj_contactForce(scene.model, data, c, wrench)
-        on_second = con.frame.reshape(3, 3).T @ wrench[:3]
-        on_object = on_second if g2 in object_geoms else -on_second
-        contact[finger] = True
-        depth = max(depth, -con.dist / _MM)
-        push[finger] += wrench[0]
-        points.append(con.pos / _MM)
+    con = data.contact
+    g1, g2 = con.geom1, con.geom2
+    finger = np.where(finger_of[g1] >= 0, finger_of[g1], finger_of[g2])
+    touching = (finger >= 0) & (is_object[g1] | is_object[g2]) & (con.efc_address >= 0)
+    for c in np.flatnonzero(touching):
+        mujoco.mj_contactForce(scene.model, data, int(c), wrench)
+        on_second = con.frame[c].reshape(3, 3).T @ wrench[:3]
+        on_object = on_second if is_object[g2[c]] else -on_second
+        contact[finger[c]] = True
+        depth = max(depth, -float(con.dist[c]) / _MM)
+        push[finger[c]] += wrench[0]
+        points.append(con.pos[c] / _MM)
         forces.append(on_object)
     tips = data.geom_xpos[scene.finger_geoms] / _MM
     tips[:, 2] = q_hand[2] / _MM
