@@ -48,6 +48,11 @@ PHYSICS_CHECK_MAX = 100
 """Most candidates, or samples per candidate, the MuJoCo check takes (a pick is 0.25–0.9 s)."""
 
 
+CHECKED_CANDIDATES = 4
+"""Candidates the MuJoCo check simulates where plans and trials have physics (the config's
+default; `ChanceOptions` alone checks none, having no physics settings)."""
+
+
 @dataclass(frozen=True)
 class ChanceOptions:
     """Options of the chance planner.

@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 from cagepipe.geometry.formation import Hand
-from cagepipe.grasp.chance import ChanceOptions
+from cagepipe.grasp.chance import CHECKED_CANDIDATES, ChanceOptions
 from cagepipe.options import require
 
 
@@ -40,14 +40,14 @@ class PlanOptions:
     width_step_mm: float = 2.0
     certified: bool = False
     certify: bool = True
-    min_success: float = 0.9
-    chance_samples: int = 32
-    chance_confirm: int = 384
+    min_success: float = ChanceOptions.min_success
+    chance_samples: int = ChanceOptions.samples
+    chance_confirm: int = ChanceOptions.confirm_samples
     chance_control_mm: float = 0.0
     chance_control_deg: float = 0.0
-    chance_physics_candidates: int = 4
-    chance_physics_samples: int = 8
-    chance_physics_alpha: float = 0.05
+    chance_physics_candidates: int = CHECKED_CANDIDATES
+    chance_physics_samples: int = ChanceOptions.physics_samples
+    chance_physics_alpha: float = ChanceOptions.physics_alpha
 
     def __post_init__(self) -> None:
         require(self.width_step_mm > 0, "plan.width_step_mm", self.width_step_mm, "> 0 mm")

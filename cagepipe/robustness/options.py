@@ -8,7 +8,7 @@ from typing import ClassVar
 from cagepipe.caging.cspace import Grid
 from cagepipe.geometry.formation import Hand
 from cagepipe.geometry.parallel_jaw import ParallelJaw
-from cagepipe.grasp.chance import CHANCE_SAMPLES_MAX, ChanceOptions
+from cagepipe.grasp.chance import CHANCE_SAMPLES_MAX, CHECKED_CANDIDATES, ChanceOptions
 from cagepipe.options import N_B_BOXES, require, require_distinct, require_seed
 from cagepipe.shapes.demo import DEMO_OUTLINES
 from cagepipe.shapes.mpeg7 import MPEG7_FILES
@@ -123,12 +123,12 @@ class RobustnessOptions:
     max_failure_logs: int = 60
     physics: bool = True
     n_boot: int = 2000
-    min_success: float = 0.9
-    chance_samples: int = 32
-    chance_confirm: int = 384
-    chance_physics_candidates: int = 4
-    chance_physics_samples: int = 8
-    chance_physics_alpha: float = 0.05
+    min_success: float = ChanceOptions.min_success
+    chance_samples: int = ChanceOptions.samples
+    chance_confirm: int = ChanceOptions.confirm_samples
+    chance_physics_candidates: int = CHECKED_CANDIDATES
+    chance_physics_samples: int = ChanceOptions.physics_samples
+    chance_physics_alpha: float = ChanceOptions.physics_alpha
 
     def __post_init__(self) -> None:
         r = "robustness"
