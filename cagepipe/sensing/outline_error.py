@@ -21,12 +21,13 @@ import numpy as np
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.sensing.outline_accuracy import SAMPLE_MM, boundary_error_mm
 
-MODEL_MM = 1.2
+MODEL_MM = 0.5
 """The forward model's own boundary error (mm)."""
-SIGMA_FACTOR = 5.0
-"""Multiple of σ₉₅ in the bound. MODEL_MM and SIGMA_FACTOR are the smallest round pair whose
-bound covers the true p95 in at least 90 % of capture 0 of the 15 robustness objects at each
-of 0×, 1×, 2× noise (`benchmarks/perception_refinement.py`, commit 0dcb386): in-sample."""
+SIGMA_FACTOR = 9.0
+"""Multiple of σ₉₅ in the bound. MODEL_MM and SIGMA_FACTOR are the round pair (0.1 mm and 0.5
+steps) of smallest mean bound that covers the true p95 in at least 95 % of captures 1-3 of the
+15 robustness objects at each of 0×, 1× and 2× noise (`benchmarks/perception_refinement.py
+--captures 3 --first-capture 1`); the robustness seeds (capture 0) are held out from it."""
 
 
 def vertex_normals(v: np.ndarray) -> np.ndarray:

@@ -10,13 +10,15 @@ frames' mean depth and amplitude of the pixels near the outline.
    projected on the top plane; starting from the initial polygon, the contour's point farthest
    from the outline is inserted while it lies more than `INSERT_MM` away (thin parts the
    data show are kept).
-3. Least squares (scipy `least_squares`, trust region; the Jacobian by forward differences,
+3. Robust least squares (scipy `least_squares`, trust region, soft-L1 loss at `LOSS_SCALE`
+   standard errors; the Jacobian by forward differences,
    each vertex rendered over only the pixels its two edges reach; the range bias, the
    reflectivities and the prior exactly), from wide to narrow coverage ramps; then every
    vertex the fit places within two standard errors of its neighbours' chord is removed and
    the fit repeated.
-4. The covariance of the parameters is s² (JᵀJ)⁻¹ (s² the reduced χ²); its 2 × 2 blocks are
-   the vertices' covariances (mm², base frame).
+4. The covariance of the parameters is s² (JᵀJ)⁻¹ (s² the reduced χ² of the loss, J the
+   loss-weighted Jacobian scipy returns); its 2 × 2 blocks are the vertices' covariances
+   (mm², base frame).
 """
 
 from __future__ import annotations
@@ -61,6 +63,13 @@ DEPTH_FLOOR_MM = RANGE_STEP_MM / np.sqrt(12.0)
 AMPLITUDE_FLOOR = 2e-3
 _STEP = np.sqrt(np.finfo(float).eps)
 """Relative forward-difference step of the Jacobian (scipy's '2-point' step)."""
+LOSS_SCALE = 8.0
+"""The fit's soft-L1 loss (scipy `least_squares`) turns linear beyond this many standard errors:
+wall pixels the model renders badly and heavy-tailed noise then pull less than in least
+squares. On held-out captures (robustness objects, captures 1-3) at 1x the median Hausdorff
+distance went from 2.75 to 2.19 mm, and on the point-sampled sensor the p95 boundary error
+from about 2.6 to 1.6 mm both ways; at 0x the p95 rose from 0.60 to 0.65 mm
+(`benchmarks/perception_refinement.py`; 3 and 14 did worse than 8 on capture 0)."""
 RAMPS = (2.0, 1.0)
 """Coverage ramp widths of the fit's stages, in sub-pixel footprints."""
 
@@ -270,6 +279,8 @@ class _Problem:
             jac=self.jacobian,
             method="trf",
             x_scale="jac",
+            loss="soft_l1",
+            f_scale=LOSS_SCALE,
             max_nfev=max_nfev,
             xtol=1e-6,
             ftol=1e-6,

@@ -22,11 +22,6 @@ def _capture(outline, pose, *, noise: float, seed: int = 5, frames: int = 20):
     )
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 22 target not met yet: the edge lies 0.35-0.65 mm off at 1x (vertices the "
-    "coverage contour inserts along the edge are biased by the wall and ramp approximations)",
-)
 @pytest.mark.parametrize("offset_px", [0.0, 0.25, 0.5])
 def test_a_straight_edge_at_a_sub_pixel_offset_is_located_within_0_3_mm(offset_px):
     side_mm = 3.44  # a pixel's footprint on a 30 mm high top at 0.8 m
@@ -60,7 +55,7 @@ def test_a_4_mm_wide_spike_is_kept_at_1x():
 
 
 @pytest.mark.xfail(
-    strict=True, reason="issue 22 target not met yet: one corner of the square is 0.86 mm off"
+    strict=True, reason="issue 22 target not met yet: one corner of the square is 0.91 mm off"
 )
 def test_a_corner_is_not_rounded_by_more_than_0_5_mm_at_0x():
     capture = _capture(SQUARE, (300.0, 3.0, 0.5), noise=0.0)
