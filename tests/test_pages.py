@@ -154,6 +154,22 @@ def test_a_long_run_page_is_kept_until_its_results_exist(results: Path, tmp_path
     assert "Partial run" not in text  # no objects.json: nothing to compare with
 
 
+def test_the_outline_fit_page_sets_its_rates_beside_the_top_views(
+    results: Path, tmp_path: Path
+) -> None:
+    folder = results / "robustness_refined"
+    _claims(folder / "claims.csv", "not reproduced", sample=False)
+    _rates(folder / "rates.csv", accepted=0.6)
+    _paired_and_calibration(folder)
+    written, _ = write_pages(results, tmp_path, STAMP)
+    assert "robustness_refined" in written
+    page = (tmp_path / "robustness_refined.md").read_text()
+    # top view (the default run) accepted 90 %, succeeded in 45 %; the fit 60 % and 30 %
+    assert "| shape 1×, physics | caging_optimal | 90 % | 60 % | 45 % | 30 % |" in page
+    assert "| shape 1×, physics | antipodal | 90 % | 60 % | 45 % | 30 % |" in page
+    assert "oracle, physics | caging_optimal | 90 %" not in page  # nothing perceived there
+
+
 def test_a_partial_robustness_run_is_named_on_its_page(results: Path, tmp_path: Path) -> None:
     objects = robustness.object_set(demo=("box", "triangle"), random_per_group=6, n_mpeg7=0)
     assert len(objects) == 20  # the rates name 15 objects

@@ -27,6 +27,7 @@ from cagepipe.report.robustness_sections import (
     calibration_section,
     check_levels_section,
     paired_section,
+    perception_comparison_section,
     robustness_rates_section,
     run_extent,
 )
@@ -214,11 +215,24 @@ def _study(results: Path) -> list[str]:
     ]
 
 
-def _robustness(experiment: str) -> Callable[[Path], list[str]]:
+def _robustness(experiment: str, baseline: str | None = None) -> Callable[[Path], list[str]]:
+    """A robustness run's page body; with `baseline`, the run it is compared against first."""
+
     def body(results: Path) -> list[str]:
         folder = results / experiment
+        compared = []
+        if baseline is not None:
+            compared = [
+                "## Against the top view's outline",
+                "",
+                *perception_comparison_section(
+                    folder / "rates.csv", results / baseline / "rates.csv"
+                ),
+                "",
+            ]
         return [
             *run_extent(folder),
+            *compared,
             "## Claims",
             "",
             *claims_section(folder / "claims.csv"),
@@ -346,7 +360,7 @@ PAGES = (
             "robustness_refined/calibration.csv",
         ),
         True,
-        _robustness("robustness_refined"),
+        _robustness("robustness_refined", baseline="robustness"),
     ),
 )
 """Every page, the default target's first."""

@@ -116,6 +116,41 @@ def check_levels_section(path: Path, *, conditions=HEADLINE) -> list[str]:
     ]
 
 
+def perception_comparison_section(
+    refined: Path,
+    baseline: Path,
+    *,
+    methods=("caging_chance", "caging_optimal", "caging_wide", "antipodal"),
+) -> list[str]:
+    """Two robustness runs of one object set side by side, physics score, in the conditions
+    that perceive (shape, combined): accepted and success % of `methods` in `baseline`'s
+    `rates.csv` (the top view's outline) and in `refined`'s (the outline fit)."""
+    if not baseline.is_file():
+        return [f"No comparison: {baseline} is absent (run the default target)."]
+    keys = ["method", "condition", "level"]
+    runs = []
+    for path in (baseline, refined):
+        df = need(read_csv(path), [*keys, "scoring", "accepted_rate", "success_rate"], path)
+        df = df[(df["scoring"] == "physics") & df["condition"].isin(["shape", "combined"])]
+        runs.append(df.set_index(keys))
+    both = runs[0].merge(runs[1], left_index=True, right_index=True, suffixes=("_top", "_fit"))
+    rows = [
+        [_condition_label(c, lv, "physics"), m, pct(r.accepted_rate_top, digits=0),
+         pct(r.accepted_rate_fit, digits=0), pct(r.success_rate_top, digits=0),
+         pct(r.success_rate_fit, digits=0)]
+        for (m, c, lv), r in both.iterrows()
+        if m in methods
+    ]  # fmt: skip
+    rows.sort(key=lambda row: (row[0], methods.index(row[1])))
+    header = ["condition", "method", "accepted, top view", "accepted, fit", "success, top view"]
+    return [
+        f"The same objects, captures and seeds perceived by the top view's outline "
+        f"(`{baseline.parent.name}`, the default) and by the outline fit (this run).",
+        "",
+        *table(rows, [*header, "success, fit"]),
+    ]
+
+
 def _span(low: int, high: int) -> str:
     return f"{low}" if low == high else f"{low}–{high}"
 
