@@ -64,12 +64,9 @@ AMPLITUDE_FLOOR = 2e-3
 _STEP = np.sqrt(np.finfo(float).eps)
 """Relative forward-difference step of the Jacobian (scipy's '2-point' step)."""
 LOSS_SCALE = 8.0
-"""The fit's soft-L1 loss (scipy `least_squares`) turns linear beyond this many standard errors:
-wall pixels the model renders badly and heavy-tailed noise then pull less than in least
-squares. On held-out captures (robustness objects, captures 1-3) at 1x the median Hausdorff
-distance went from 2.75 to 2.19 mm, and on the point-sampled sensor the p95 boundary error
-from about 2.6 to 1.6 mm both ways; at 0x the p95 rose from 0.60 to 0.65 mm
-(`benchmarks/perception_refinement.py`; 3 and 14 did worse than 8 on capture 0)."""
+"""Standard errors beyond which the fit's soft-L1 loss turns linear (badly rendered walls,
+heavy-tailed noise). Held out (captures 1-3, `benchmarks/perception_refinement.py`), 1x:
+median Hausdorff 2.75 → 2.19 mm; point sensor p95 ~2.6 → 1.6 mm; 0x p95 0.60 → 0.65 mm."""
 RAMPS = (2.0, 1.0)
 """Coverage ramp widths of the fit's stages, in sub-pixel footprints."""
 
