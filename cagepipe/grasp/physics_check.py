@@ -33,8 +33,8 @@ from cagepipe.physics.pick import PhysicsSettings, run_pick
 CHECK_TOLERANCE_MM = 0.25
 """Douglas–Peucker tolerance of the outline samples the check picks (mm). A sample's wiggles
 (about 100 vertices) make ~30 convex pieces, and simplifying at 0.25 mm, a tenth of the
-samples' spread, leaves ~40 vertices and picks 2.6 times faster without changing outcomes
-more than MuJoCo itself does under a 0.01 mm shift (benchmarks/check_outline_simplify.py)."""
+samples' spread, leaves ~40 vertices and picks 2.6 times faster; it changed 2 of 300
+clear-descent picks, where a 0.01 mm shift changed none (benchmarks/check_outline_simplify.py)."""
 
 
 @dataclass(frozen=True)
