@@ -142,3 +142,4 @@ robustness_full:  # the target conditions on 155 objects; the noise sweep is the
   noise_levels: [1.0]
 robustness_refined:  # the default set, perceived with the outline fit (models the captures' simulator)
   refine_outline: true
+# robustness_full_refined: the full set (robustness_full) perceived with the fit (robustness_refined)

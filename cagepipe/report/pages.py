@@ -147,7 +147,7 @@ def timings_section(benchmarks: Path) -> list[str]:
     return [*lines, "", f"All jobs: {duration(wall_all)} wall summed, {duration(cpu_all)} CPU."]
 
 
-EXPERIMENTS = ("robustness", "robustness_full", "robustness_refined")
+EXPERIMENTS = ("robustness", "robustness_full", "robustness_refined", "robustness_full_refined")
 """Sub-folders of a rule's benchmarks that name an experiment, timed apart."""
 
 
@@ -361,6 +361,19 @@ PAGES = (
         ),
         True,
         _robustness("robustness_refined", baseline="robustness"),
+    ),
+    Page(
+        "robustness_full_refined",
+        "Robustness, full object set perceived with the outline fit (target "
+        "`robustness_full_refined`)",
+        (
+            "robustness_full_refined/claims.csv",
+            "robustness_full_refined/rates.csv",
+            "robustness_full_refined/mcnemar.csv",
+            "robustness_full_refined/calibration.csv",
+        ),
+        True,
+        _robustness("robustness_full_refined", baseline="robustness_full"),
     ),
 )
 """Every page, the default target's first."""

@@ -385,15 +385,22 @@ def plan_targets():
 # --- robustness under SR4000 noise ------------------------------------------------
 
 
-ROBUSTNESS_EXPERIMENTS = ("robustness", "robustness_full", "robustness_refined")
+ROBUSTNESS_OVERRIDES = {
+    "robustness": (),
+    "robustness_full": ("robustness_full",),
+    "robustness_refined": ("robustness_refined",),
+    "robustness_full_refined": ("robustness_full", "robustness_refined"),
+}
+"""Each robustness experiment and the config sections that override its robustness section."""
+ROBUSTNESS_EXPERIMENTS = tuple(ROBUSTNESS_OVERRIDES)
 
 
 def robustness_section(experiment):
-    """The robustness section, with an experiment's overrides (config sections
-    `robustness_full`, `robustness_refined`)."""
+    """The robustness section, with an experiment's overrides applied in order
+    (ROBUSTNESS_OVERRIDES)."""
     section = dict(config["robustness"])
-    if experiment != "robustness":
-        section.update(config.get(experiment, {}))
+    for name in ROBUSTNESS_OVERRIDES[experiment]:
+        section.update(config.get(name, {}))
     return section
 
 

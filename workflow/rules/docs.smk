@@ -1,10 +1,10 @@
 # Result pages: docs/results/*.md written from results/ by `cagepipe report pages`, each
 # stamped with the commit and the date. Target `docs` runs the default target first. A long
-# run's page (sweep_full, certified, certified_design, robustness_full, robustness_refined) is
-# rewritten when that run's results exist and kept as it is when they do not. Those results are
-# not inputs, so `snakemake docs` never starts a long run; their modification times are a
-# param, so the pages are rewritten after a long run changes them (run the long target, then
-# `docs`).
+# run's page (sweep_full, certified, certified_design, robustness_full, robustness_refined,
+# robustness_full_refined) is rewritten when that run's results exist and kept as it is when
+# they do not. Those results are not inputs, so `snakemake docs` never starts a long run; their
+# modification times are a param, so the pages are rewritten after a long run changes them (run
+# the long target, then `docs`).
 
 DOCS_LONG_RUN_RESULTS = [
     "results/study/sweep_full/claims.csv",
@@ -12,6 +12,7 @@ DOCS_LONG_RUN_RESULTS = [
     "results/study/certified_design/tables/certified_design_rate.csv",
     "results/robustness_full/rates.csv",
     "results/robustness_refined/rates.csv",
+    "results/robustness_full_refined/rates.csv",
 ]
 
 

@@ -1,8 +1,9 @@
 # Robustness, one error factor at a time: per object, captures -> conditions (oracle, pose,
 # shape, combined) -> plans of every method -> geometric and physics scores on the true object;
 # then rates with object-clustered intervals, paired tests, coverage, claims, plots.
-# {experiment} is `robustness` (the default, small set), `robustness_full` (the full set) or
-# `robustness_refined` (the default set perceived with the model-based outline fit).
+# {experiment} is `robustness` (the default, small set), `robustness_full` (the full set),
+# `robustness_refined` (the default set perceived with the model-based outline fit) or
+# `robustness_full_refined` (the full set perceived with the fit).
 
 
 wildcard_constraints:
@@ -98,3 +99,8 @@ rule robustness_full:
 rule robustness_refined:
     input:
         robustness_targets("robustness_refined"),
+
+
+rule robustness_full_refined:
+    input:
+        robustness_targets("robustness_full_refined"),

@@ -746,3 +746,10 @@ properties:
     default: {}
     properties:
       refine_outline: {type: boolean, default: true, description: perceive with the outline fit}
+  robustness_full_refined:
+    description: >-
+      overrides of the robustness section for target robustness_full_refined
+      (results/robustness_full_refined/), applied after those of robustness_full and
+      robustness_refined: the full set perceived with the outline fit
+    type: object
+    default: {}
