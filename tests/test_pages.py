@@ -109,6 +109,7 @@ def test_default_pages_carry_the_stamp_and_the_results(results: Path, tmp_path: 
         "certified_design",
         "robustness_full",
         "robustness_refined",
+        "robustness_full_refined",
     ]
     for name in written:
         text = (out / f"{name}.md").read_text()
@@ -168,6 +169,20 @@ def test_the_outline_fit_page_sets_its_rates_beside_the_top_views(
     assert "| shape 1×, physics | caging_optimal | 90 % | 60 % | 45 % | 30 % |" in page
     assert "| shape 1×, physics | antipodal | 90 % | 60 % | 45 % | 30 % |" in page
     assert "oracle, physics | caging_optimal | 90 %" not in page  # nothing perceived there
+
+
+def test_the_full_outline_fit_page_compares_with_the_full_top_view_run(
+    results: Path, tmp_path: Path
+) -> None:
+    for name, accepted in (("robustness_full", 0.3), ("robustness_full_refined", 0.6)):
+        _claims(results / name / "claims.csv", "not reproduced", sample=False)
+        _rates(results / name / "rates.csv", accepted=accepted)
+        _paired_and_calibration(results / name)
+    written, _ = write_pages(results, tmp_path, STAMP)
+    assert "robustness_full_refined" in written
+    page = (tmp_path / "robustness_full_refined.md").read_text()
+    # the full top-view run accepted 30 %, the fit 60 % (not the default run's 90 %)
+    assert "| shape 1×, physics | caging_optimal | 30 % | 60 % |" in page
 
 
 def test_a_partial_robustness_run_is_named_on_its_page(results: Path, tmp_path: Path) -> None:
