@@ -77,8 +77,10 @@ def main() -> None:
     ap.add_argument("--scale", type=float, default=SamplerSettings.scale)
     ap.add_argument("--outward", type=float, default=SamplerSettings.outward)
     ap.add_argument("--length", type=float, default=SamplerSettings.length_mm)
+    ap.add_argument("--bend", type=float, default=SamplerSettings.bend)
     args = ap.parse_args()
-    settings = SamplerSettings(scale=args.scale, outward=args.outward, length_mm=args.length)
+    settings = SamplerSettings(scale=args.scale, outward=args.outward, length_mm=args.length,
+                               bend=args.bend)  # fmt: skip
     print(f"sampler {settings}, K = {args.samples}, sensor {args.sensor}")
     for noise in args.noise:
         t0 = time.perf_counter()

@@ -17,6 +17,7 @@ from cagepipe.errors import PlanError
 from cagepipe.files import read_json
 from cagepipe.grasp.chance import ChancePlan
 from cagepipe.grasp.plan import PLANNED, REJECTED, Plan
+from cagepipe.sensing.outline_samples import sampler_for
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,24 +48,28 @@ class ChancePlanFile:
 
 
 def error_model(polygon_path: str, bound_mm: float | None) -> dict:
-    """The sampler's error model of a plan input: `bound_mm` when given, else the perceived
-    polygon file's per-vertex covariance (``vertex_covariance_mm2``) or its quality block's
-    ``error_bound_mm`` and ``fused_sigma_mm`` (pose spread). Raises PlanError when there is
-    none."""
+    """The sampler's error model of a plan input (keywords of `grasp.chance.plan_chance`):
+    `bound_mm` when given, else the perceived polygon file's per-vertex covariance
+    (``vertex_covariance_mm2``) of an outline fit, or its quality block's ``error_bound_mm``;
+    ``fused_sigma_mm`` is the pose spread, and the sampler's settings follow the outline's
+    method (`sensing.outline_samples.sampler_for`: the top view's fitted model for a top-view
+    outline). Raises PlanError when there is none."""
     obj = read_json(polygon_path)
     quality = obj.get("quality") or {}
-    sigma = float(quality.get("fused_sigma_mm") or 0.0)
+    method = quality.get("outline_method")
+    common = {"pose_sigma_mm": float(quality.get("fused_sigma_mm") or 0.0),
+              "sampler": sampler_for(method)}  # fmt: skip
     if bound_mm is not None:
-        return {"bound_mm": float(bound_mm), "pose_sigma_mm": sigma}
-    if obj.get("vertex_covariance_mm2") is not None:
-        return {"covariance_mm2": obj["vertex_covariance_mm2"], "pose_sigma_mm": sigma}
+        return {"bound_mm": float(bound_mm)} | common
+    if method != "fallback" and obj.get("vertex_covariance_mm2") is not None:
+        return {"covariance_mm2": obj["vertex_covariance_mm2"]} | common
     if quality.get("error_bound_mm") is None:
         raise PlanError(
             f"{polygon_path}: no error_bound_mm in its quality block nor a "
             f"vertex_covariance_mm2 (a perceived polygon of two or more frames has a bound); "
             f"give the bound: --chance MM"
         )
-    return {"bound_mm": float(quality["error_bound_mm"]), "pose_sigma_mm": sigma}
+    return {"bound_mm": float(quality["error_bound_mm"])} | common
 
 
 def certified_pregrasps(plan: Plan | str) -> np.ndarray:

@@ -17,9 +17,13 @@ at the nearest vertex), otherwise from the error bound: the bound stands for the
 percentile of the boundary error, so σ_n = `scale` · bound / 1.96 (a half-normal's 95th
 percentile is 1.96 σ). Perception misses thin parts (a spike thinner than a top-view cell or
 two leaves no trace), and it rounds convex corners, so the truth lies more often outside the
-perceived outline than inside: μ_out = `outward` · σ_n shifts the draws outwards. `scale`,
-`outward` and ℓ are fitted on the robustness objects (benchmarks/outline_sample_coverage.py
-measures the coverage they give); benchmarks/chance_sampler_fit.py scores `scale` by the
+perceived outline than inside: μ_out = (`outward` + `bend` · τ(s)) · σ_n shifts the draws
+outwards, τ being the outline's turning about s (rad; convex > 0; a top view rounds corners
+off and fills concavities in, so its truth lies outside at corners and inside in hollows). `scale`,
+`outward` and ℓ of the default were fitted on the robustness objects
+(benchmarks/outline_sample_coverage.py measures the coverage they give); the top view's own
+(TOP_VIEW_SAMPLER) were fitted to its errors on held-out objects
+(benchmarks/outline_error_model.py); benchmarks/chance_sampler_fit.py scores settings by the
 chance planner's outcomes on held-out objects.
 
 Samples are shapely polygons in the capture's (table) frame; a draw whose boundary crosses
@@ -58,6 +62,12 @@ class SamplerSettings:
         Arc-length spacing of the sample points.
     floor_mm : float
         Smallest σ_n (a perfect capture still has one top-view cell of doubt).
+    bend : float
+        Mean outward displacement per radian of the outline's turning over ±`bend_arc_mm` of
+        arc (positive at convex corners, negative in concavities; clipped at ±1.5 rad), in
+        units of σ_n: perception rounds corners off and fills concavities in.
+    bend_arc_mm : float
+        Half the arc over which the turning is measured.
     """
 
     scale: float = 1.3
@@ -65,13 +75,32 @@ class SamplerSettings:
     length_mm: float = 8.0
     spacing_mm: float = 2.0
     floor_mm: float = 0.3
+    bend: float = 0.0
+    bend_arc_mm: float = 4.0
 
     def __post_init__(self) -> None:
-        values = (self.scale, self.length_mm, self.spacing_mm, self.floor_mm)
-        if not all(np.isfinite(v) and v > 0 for v in values) or not np.isfinite(self.outward):
+        values = (self.scale, self.length_mm, self.spacing_mm, self.floor_mm, self.bend_arc_mm)
+        if not all(np.isfinite(v) and v > 0 for v in values) or not all(
+            np.isfinite([self.outward, self.bend])
+        ):
             raise PolygonError(
-                f"outline sampler settings must be finite and > 0 (outward finite), got {self}"
+                f"outline sampler settings must be finite and > 0 (outward, bend finite), "
+                f"got {self}"
             )
+
+
+TOP_VIEW_SAMPLER = SamplerSettings(scale=0.57, outward=-0.34, bend=1.16)
+"""The sampler fitted to the top view's boundary errors (benchmarks/outline_error_model.py: on
+40 held-out objects at SR4000 1×, e / bound = −0.099 + 0.334 τ with spread 0.288): the top
+view's outline is nearly unbiased on straight edges, rounds convex corners off and fills
+concavities in, and its error is a third of its bound."""
+
+
+def sampler_for(outline_method: str | None) -> SamplerSettings:
+    """The sampler of an outline perceived by `outline_method` (the polygon's
+    quality.outline_method): TOP_VIEW_SAMPLER for the top view ("fallback"), else the bound's
+    default (the outline fit, or a true outline)."""
+    return TOP_VIEW_SAMPLER if outline_method == "fallback" else SamplerSettings()
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,6 +140,16 @@ def _resample(ring: np.ndarray, spacing_mm: float) -> tuple[np.ndarray, np.ndarr
     k = np.clip(np.searchsorted(s_vertex, s, side="right") - 1, 0, len(ring) - 1)
     t = (s - s_vertex[k]) / np.maximum(length[k], 1e-12)
     return closed[k] + t[:, None] * seg[k], k
+
+
+def turning_rad(points: np.ndarray, half_window: int) -> np.ndarray:
+    """(M,) turning of a counter-clockwise closed point ring at each point (rad): the change
+    of the tangent's direction from `half_window` points before to as many after (positive
+    where the outline is convex)."""
+    tangent = np.roll(points, -1, axis=0) - np.roll(points, 1, axis=0)
+    angle = np.arctan2(tangent[:, 1], tangent[:, 0])
+    turn = np.roll(angle, -half_window) - np.roll(angle, half_window)
+    return (turn + np.pi) % (2 * np.pi) - np.pi
 
 
 def _outward_normals(points: np.ndarray) -> np.ndarray:
@@ -204,9 +243,10 @@ def sample_outlines(
         rests_on = f"error bound {float(bound_mm):.2f} mm"
     sigma = np.maximum(sigma, cfg.floor_mm)
     rng = np.random.default_rng(seed)
-    z = _correlated(len(points), polygon_perimeter(points) / len(points), cfg.length_mm,
-                    int(n_samples), rng)  # fmt: skip
-    shift = sigma * (cfg.outward + z)
+    spacing = polygon_perimeter(points) / len(points)
+    z = _correlated(len(points), spacing, cfg.length_mm, int(n_samples), rng)
+    bend = np.clip(turning_rad(points, max(1, round(cfg.bend_arc_mm / spacing))), -1.5, 1.5)
+    shift = sigma * (cfg.outward + cfg.bend * bend[None, :] + z)
     centre = points.mean(axis=0)
     gyration = float(np.sqrt(np.mean(np.sum((points - centre) ** 2, axis=1))))
     pose = rng.standard_normal((int(n_samples), 3)) * [

@@ -103,3 +103,19 @@ def test_plan_verb_writes_a_chance_plan_in_the_plan_contract(tmp_path, capsys):
     out.unlink()
     assert main([*args, "--chance"]) == 2  # a bare polygon has no error model of its own
     assert "no error_bound_mm" in capsys.readouterr().err and not out.exists()
+
+
+def test_a_top_view_outline_is_sampled_with_the_top_views_fitted_model(tmp_path):
+    from cagepipe.grasp.chance_file import error_model
+    from cagepipe.sensing.outline_samples import TOP_VIEW_SAMPLER, SamplerSettings
+
+    cov = np.tile(np.eye(2), (4, 1, 1)).tolist()
+    path = tmp_path / "polygon.json"
+    for method, expected in (("fallback", "bound_mm"), ("refined", "covariance_mm2")):
+        quality = {"outline_method": method, "error_bound_mm": 3.0, "fused_sigma_mm": 0.2}
+        path.write_text(json.dumps({"quality": quality, "vertex_covariance_mm2": cov}))
+        model = error_model(str(path), None)
+        assert expected in model and model["pose_sigma_mm"] == 0.2
+        assert model["sampler"] == (TOP_VIEW_SAMPLER if method == "fallback" else
+                                    SamplerSettings())  # fmt: skip
+    assert error_model(str(path), 1.5)["bound_mm"] == 1.5

@@ -84,3 +84,19 @@ def test_sampler_needs_an_error_model():
         sample_outlines(_circle(20.0), 4, bound_mm=float("nan"))
     with pytest.raises(PolygonError, match="shape"):
         sample_outlines(_circle(20.0, n=10), 4, covariance_mm2=np.zeros((9, 2, 2)))
+
+
+def test_bend_moves_corners_out_and_hollows_in():
+    # an L: five convex corners and one concave; the mean sample, per point, against the L
+    ell = Polygon([[0, 0], [60, 0], [60, 20], [20, 20], [20, 60], [0, 60]])
+    bent = SamplerSettings(scale=1.0, outward=0.0, bend=1.0, floor_mm=0.01)
+    samples = sample_outlines(ell, 200, bound_mm=1.96, settings=bent, seed=3)
+
+    def mean_offset(x, y):  # mean signed distance of the samples' boundaries near (x, y)
+        p = shapely.Point(x, y)
+        d = [o.exterior.distance(p) * (1 if o.contains(p) else -1) for o in samples.outlines]
+        return float(np.mean(d))  # > 0: the samples pass outside the point
+
+    assert mean_offset(60, 0) > 0.5  # convex corner: pushed out by about σ · τ
+    assert mean_offset(20, 20) < -0.5  # the hollow: pulled in
+    assert abs(mean_offset(40, 0)) < 0.25  # a straight edge stays where it is
