@@ -9,10 +9,11 @@ soft-L1 loss (`scipy.optimize.least_squares`), takes the residuals' spread s (1.
 median absolute deviation) and prints the `SamplerSettings` that reproduce it: scale =
 1.96 · s, outward = a / s, bend = b / s. The objects are the held-out ones of
 `chance_sampler_fit.py` (seed 1008, none of `robustness_full`'s), one capture each at SR4000 1×,
-perceived as `robustness_full` perceives (the top view).
+perceived as `robustness_full` perceives (the top view). `--levels` fits each noise level
+apart as well (the sampler's settings are the 1× fit).
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/outline_error_model.py [--processes 2]
-        [--random 8] [--mpeg7 16]
+        [--random 8] [--mpeg7 16] [--levels 1]
 """
 
 from __future__ import annotations
@@ -37,11 +38,11 @@ ARC_MM = 4.0
 CLIP_RAD = 1.5
 
 
-def errors(obj, options) -> pd.DataFrame | None:
-    """Per point of the object's perceived outline: e / bound and the turning τ (rad)."""
+def errors(obj, options, level: float) -> pd.DataFrame | None:
+    """Per point of the object's perceived outline at SR4000 noise `level`: e / bound, the
+    bound (mm) and the turning τ (rad)."""
     pose, _, seed = capture_draw(obj, options, 0)
     truth = obj.polygon.transformed(*pose)
-    level = options.combined_level
     seen = see(obj, pose, truth, Condition("shape", level, level), seed, options)
     if seen.polygon is None or not np.isfinite(seen.bound_mm):
         return None
@@ -52,7 +53,9 @@ def errors(obj, options) -> pd.DataFrame | None:
     distance = shapely.distance(truth.geometry.boundary, at)
     e = np.where(shapely.contains(truth.geometry, at), distance, -distance)
     turn = turning_rad(points, round(ARC_MM / SPACING_MM))
-    return pd.DataFrame({"object": obj.id, "u": e / seen.bound_mm, "turn": turn})
+    return pd.DataFrame(
+        {"object": obj.id, "u": e / seen.bound_mm, "bound": seen.bound_mm, "turn": turn}
+    )
 
 
 def main() -> None:
@@ -60,12 +63,18 @@ def main() -> None:
     ap.add_argument("--processes", type=int, default=2)
     ap.add_argument("--random", type=int, default=8, help="random shapes per group")
     ap.add_argument("--mpeg7", type=int, default=16, help="MPEG-7 silhouettes")
+    ap.add_argument("--levels", type=float, nargs="+", default=[1.0], help="SR4000 noise")
     args = ap.parse_args()
     o = full_set_options()
     objects = held_out_objects(o, args.random, args.mpeg7)
-    with Pool(args.processes) as pool:
-        parts = [p for p in pool.map(partial(errors, options=o), objects) if p is not None]
-    table = pd.concat(parts)
+    for level in args.levels:
+        with Pool(args.processes) as pool:
+            parts = pool.map(partial(errors, options=o, level=level), objects)
+        fit(pd.concat([p for p in parts if p is not None]), level)
+
+
+def fit(table: pd.DataFrame, level: float) -> None:
+    """Print the fit of the module docstring on one level's points."""
     tau = np.clip(table.turn.to_numpy(), -CLIP_RAD, CLIP_RAD)
     u = table.u.to_numpy()
     fit = least_squares(lambda ab: ab[0] + ab[1] * tau - u, [0.0, 0.0], loss="soft_l1",
@@ -73,8 +82,10 @@ def main() -> None:
     a, b = fit.x
     residual = u - a - b * tau
     s = 1.4826 * float(np.median(np.abs(residual - np.median(residual))))
-    print(f"{len(parts)} objects, {len(table)} points; e / bound = {a:+.3f} {b:+.3f} τ, "
-          f"spread {s:.3f}")  # fmt: skip
+    bound = float(table.groupby("object").bound.first().median())
+    print(f"noise {level:g}x: {table.object.nunique()} objects, {len(table)} points, median "
+          f"bound {bound:.2f} mm; e / bound = {a:+.3f} {b:+.3f} τ, spread {s:.3f} "
+          f"({s * bound:.2f} mm)")  # fmt: skip
     bins = pd.cut(tau, [-1.51, -0.75, -0.25, 0.25, 0.75, 1.51])
     summary = table.assign(bin=bins).groupby("bin", observed=True).u
     print(summary.describe(percentiles=[0.05, 0.5, 0.95])[["count", "5%", "50%", "95%"]].round(3))
