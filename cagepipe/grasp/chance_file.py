@@ -17,7 +17,7 @@ from cagepipe.errors import PlanError
 from cagepipe.files import read_json
 from cagepipe.grasp.chance import ChancePlan
 from cagepipe.grasp.plan import PLANNED, REJECTED, Plan
-from cagepipe.sensing.outline_samples import sampler_for
+from cagepipe.sensing.outline_samples import TOP_VIEW_OUTLINE, sampler_for
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,7 +61,7 @@ def error_model(polygon_path: str, bound_mm: float | None) -> dict:
               "sampler": sampler_for(method)}  # fmt: skip
     if bound_mm is not None:
         return {"bound_mm": float(bound_mm)} | common
-    if method != "fallback" and obj.get("vertex_covariance_mm2") is not None:
+    if method != TOP_VIEW_OUTLINE and obj.get("vertex_covariance_mm2") is not None:
         return {"covariance_mm2": obj["vertex_covariance_mm2"]} | common
     if quality.get("error_bound_mm") is None:
         raise PlanError(

@@ -1,8 +1,8 @@
 """The caging_chance method of the robustness experiment (`grasp.chance` on what is seen).
 
 It plans on the perceived polygon (the true one in the oracle and pose conditions, with a
-bound of 0: the sampler's floor) over perception's error bound, with the sampler of the
-outline's method (`sensing.outline_samples.sampler_for`) (in the combined condition the
+bound of 0: the sampler's floor) over perception's error bound, drawn by the sampler of the
+outline's method (`sensing.outline_samples.sampler_for`; in the combined condition the
 samples also carry the condition's control error, the arm's known accuracy), with the proven
 cages of the optimal certified plan as candidates. The hand descends at the chosen pre-grasp opening
 and squeezes to its minimum width (force-limited). For the calibration table the chosen

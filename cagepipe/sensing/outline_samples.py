@@ -89,6 +89,8 @@ class SamplerSettings:
             )
 
 
+TOP_VIEW_OUTLINE = "fallback"
+"""quality.outline_method of a top-view outline (perception's fallback from the outline fit)."""
 TOP_VIEW_SAMPLER = SamplerSettings(scale=0.57, outward=-0.34, bend=1.16)
 """The sampler fitted to the top view's boundary errors (benchmarks/outline_error_model.py: on
 40 held-out objects at SR4000 1×, e / bound = −0.099 + 0.334 τ with spread 0.288): the top
@@ -98,9 +100,9 @@ concavities in, and its error is a third of its bound."""
 
 def sampler_for(outline_method: str | None) -> SamplerSettings:
     """The sampler of an outline perceived by `outline_method` (the polygon's
-    quality.outline_method): TOP_VIEW_SAMPLER for the top view ("fallback"), else the bound's
-    default (the outline fit, or a true outline)."""
-    return TOP_VIEW_SAMPLER if outline_method == "fallback" else SamplerSettings()
+    quality.outline_method): TOP_VIEW_SAMPLER for the top view (TOP_VIEW_OUTLINE), else the
+    bound's default (the outline fit, or a true outline)."""
+    return TOP_VIEW_SAMPLER if outline_method == TOP_VIEW_OUTLINE else SamplerSettings()
 
 
 @dataclass(frozen=True, eq=False)
@@ -142,11 +144,16 @@ def _resample(ring: np.ndarray, spacing_mm: float) -> tuple[np.ndarray, np.ndarr
     return closed[k] + t[:, None] * seg[k], k
 
 
+def _tangents(points: np.ndarray) -> np.ndarray:
+    """(M, 2) central-difference tangents of a closed point ring."""
+    return np.roll(points, -1, axis=0) - np.roll(points, 1, axis=0)
+
+
 def turning_rad(points: np.ndarray, half_window: int) -> np.ndarray:
     """(M,) turning of a counter-clockwise closed point ring at each point (rad): the change
     of the tangent's direction from `half_window` points before to as many after (positive
     where the outline is convex)."""
-    tangent = np.roll(points, -1, axis=0) - np.roll(points, 1, axis=0)
+    tangent = _tangents(points)
     angle = np.arctan2(tangent[:, 1], tangent[:, 0])
     turn = np.roll(angle, -half_window) - np.roll(angle, half_window)
     return (turn + np.pi) % (2 * np.pi) - np.pi
@@ -154,7 +161,7 @@ def turning_rad(points: np.ndarray, half_window: int) -> np.ndarray:
 
 def _outward_normals(points: np.ndarray) -> np.ndarray:
     """Unit outward normals of a counter-clockwise closed point ring (central differences)."""
-    tangent = np.roll(points, -1, axis=0) - np.roll(points, 1, axis=0)
+    tangent = _tangents(points)
     normal = np.c_[tangent[:, 1], -tangent[:, 0]]
     return normal / np.maximum(np.hypot(*normal.T), 1e-12)[:, None]
 
