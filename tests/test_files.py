@@ -107,19 +107,24 @@ def _replay(out: Path, *extra: str) -> subprocess.Popen:
 
 def test_sigterm_at_a_random_point_leaves_old_or_new_outputs_whole(tmp_path):
     out = tmp_path / "replay"
-    assert _replay(out, "--lift-height", "30").wait() == 0
+    runs_s = []  # whole runs' durations: the signal is sent within the shortest
+
+    def whole_run(lift: str) -> None:
+        start = time.monotonic()
+        assert _replay(out, "--lift-height", lift).wait() == 0
+        runs_s.append(time.monotonic() - start)
+
+    whole_run("30")
     old = _listing(out)
-    start = time.monotonic()
-    assert _replay(out, "--lift-height", "60").wait() == 0
-    run_s = time.monotonic() - start
+    whole_run("60")
     new = _listing(out)
     assert json.loads(new["report.json"]) != json.loads(old["report.json"])
     rng = random.Random(7)
     seen = set()
     for trial in range(4):
-        assert _replay(out, "--lift-height", "30").wait() == 0  # back to the old outputs
+        whole_run("30")  # back to the old outputs
         proc = _replay(out, "--lift-height", "60")
-        time.sleep(rng.uniform(0.3, 1.0) * run_s)
+        time.sleep(rng.uniform(0.3, 0.9) * min(runs_s))
         proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate()
         after = _listing(out)
