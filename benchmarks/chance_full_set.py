@@ -38,7 +38,7 @@ from cagepipe.robustness import chance_method
 from cagepipe.robustness.conditions import Condition
 from cagepipe.robustness.scoring import score_physics
 from cagepipe.robustness.trials import capture_draw, see
-from cagepipe.sensing.outline_samples import SamplerSettings, sampler_for
+from cagepipe.sensing.outline_samples import SamplerSettings
 
 ROOT = Path(__file__).resolve().parents[1]
 MPEG7 = ROOT.parent / "shared" / "data" / "mpeg7"
@@ -75,9 +75,9 @@ def trials(obj, options: robustness.RobustnessOptions,
         row = {"object": obj.id, "condition": condition, "accepted": False, "success": False}
         if optimal is not None:
             c0 = time.process_time()
-            chosen = sampler or sampler_for(seen.figures.get("outline_method"))
             plan = chance_method.plan_method(seen.polygon, seen.bound_mm, seen.height_mm, hand,
-                                             optimal, chance, chosen)  # fmt: skip
+                                             optimal, chance, seen.figures.get("outline_method"),
+                                             sampler)  # fmt: skip
             cpu_s = time.process_time() - c0
             error = Condition(condition, level, level).error(unit, options)
             x, y, theta, width = plan.pregrasp

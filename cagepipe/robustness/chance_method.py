@@ -22,7 +22,7 @@ from cagepipe.grasp.plan import PLANNED, Plan
 from cagepipe.physics.pick import PhysicsSettings
 from cagepipe.physics.scene import HandModel
 from cagepipe.robustness.scoring import score_physics
-from cagepipe.sensing.outline_samples import SamplerSettings
+from cagepipe.sensing.outline_samples import SamplerSettings, sampler_for
 
 METHOD = "caging_chance"
 CONTROLLED = "caging_chance (control error)"
@@ -40,11 +40,12 @@ def plan_method(
     hand: Hand,
     optimal: Plan | str,
     options: ChanceOptions,
+    outline_method: str | None = None,
     sampler: SamplerSettings | None = None,
 ) -> ChancePlan:
     """The chance plan on `polygon` with error bound `bound_mm` (0 when NaN: one frame), its
     MuJoCo check with an object `height_mm` tall; `sampler`: the outline sampler's settings
-    (None: the defaults)."""
+    (None: those of the outline's `outline_method`, `outline_samples.sampler_for`)."""
     pregrasps = certified_pregrasps(optimal)
     if not isinstance(optimal, str) and optimal.verdict == PLANNED:
         pregrasps = np.vstack([np.r_[optimal.pregrasp_mm_rad(), optimal.pregrasp_width_mm],
@@ -52,7 +53,8 @@ def plan_method(
     bound = float(bound_mm) if np.isfinite(bound_mm) else 0.0
     physics = PhysicsSettings(object_height_mm=float(height_mm))
     return plan_chance(polygon, hand, bound_mm=bound, certified_pregrasps=pregrasps,
-                       options=options, sampler=sampler, physics=physics)  # fmt: skip
+                       options=options, sampler=sampler or sampler_for(outline_method),
+                       physics=physics)  # fmt: skip
 
 
 def observed_success(

@@ -31,7 +31,6 @@ from cagepipe.robustness import chance_method
 from cagepipe.robustness.options import RobustnessOptions
 from cagepipe.robustness.scoring import METHODS
 from cagepipe.robustness.wide import widest_opening
-from cagepipe.sensing.outline_samples import sampler_for
 
 
 @dataclass(frozen=True, eq=False)
@@ -133,9 +132,8 @@ def _robust_grasp(plan: RobustPlan | str) -> PlannedGrasp:
 
 def _chance_grasp(seen: Seen, hand: Hand, optimal, options: ChanceOptions) -> PlannedGrasp:
     """caging_chance (`robustness.chance_method`): accepted on its Wilson lower bound."""
-    sampler = sampler_for(seen.figures.get("outline_method"))
     c = chance_method.plan_method(seen.polygon, seen.bound_mm, seen.height_mm, hand, optimal,
-                                  options, sampler)  # fmt: skip
+                                  options, seen.figures.get("outline_method"))  # fmt: skip
     ms = c.elapsed_ms + (0.0 if isinstance(optimal, str) else optimal.elapsed_ms["total"])
     x, y, theta, width = c.pregrasp
     reason = "" if c.accepted else c.reason
