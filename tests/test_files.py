@@ -139,3 +139,13 @@ def test_sigterm_at_a_random_point_leaves_old_or_new_outputs_whole(tmp_path):
             assert proc.returncode == 0, err
         seen.add(proc.returncode)
     assert 128 + signal.SIGTERM in seen  # the signal did land mid-run at least once
+
+
+def test_a_simulating_verb_spawns_no_child_that_could_outlive_it():
+    # MuJoCo's GLFW probe runs a Python child; killed mid-run, the verb left it to print a
+    # BrokenPipeError traceback into the verb's stderr after the one terminated line
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    code = "import cagepipe.physics.simulate, mujoco; print(hasattr(mujoco, 'GLContext'))"
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "False"
