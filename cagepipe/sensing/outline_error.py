@@ -6,12 +6,13 @@ A boundary point at parameter t of edge (a, b) has the normal standard error
 σ² = (1 − t)² nᵀΣₐn + t² nᵀΣ_b n (the vertices' covariances, n the edge normal). The bound
 stands for the 95th percentile of the boundary error (perceived → true) and is calibrated:
 
-    bound_mm = MODEL_MM + SIGMA_FACTOR · σ₉₅
+    bound_mm = MODEL_MM + SIGMA_FACTOR · σ₉₅ + NOISE_FACTOR · s_z
 
-σ₉₅ is the 95th percentile of σ along the boundary; MODEL_MM stands for the forward model's own
-error (sub-pixel coverage ramps against the sensor's footprint, walls, quantisation) and
-SIGMA_FACTOR for σ's under-statement (the fit's residuals are not independent); both are
-calibrated on simulated captures.
+σ₉₅ is the 95th percentile of σ along the boundary and s_z the fit's median standard error of a
+pixel's mean depth (mm; the capture's own depth noise over √frames). σ barely grows with the
+noise (the reduced χ², which scales it, is dominated by the forward model's own error at low
+noise), so the depth noise enters the bound directly; MODEL_MM stands for the model's error
+left over. All three are calibrated on simulated captures.
 """
 
 from __future__ import annotations
@@ -21,13 +22,16 @@ import numpy as np
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.sensing.outline_accuracy import SAMPLE_MM, boundary_error_mm
 
-MODEL_MM = 0.5
+MODEL_MM = 0.05
 """The forward model's own boundary error (mm)."""
-SIGMA_FACTOR = 9.0
-"""Multiple of σ₉₅ in the bound. MODEL_MM and SIGMA_FACTOR are the round pair (0.1 mm and 0.5
-steps) of smallest mean bound that covers the true p95 in at least 95 % of captures 1-3 of the
-15 robustness objects at each of 0×, 1× and 2× noise (`benchmarks/perception_refinement.py
---captures 3 --first-capture 1`); the robustness seeds (capture 0) are held out from it."""
+SIGMA_FACTOR = 11.0
+"""Multiple of σ₉₅ in the bound."""
+NOISE_FACTOR = 0.3
+"""Multiple of the depth standard error s_z in the bound. The three are the round triple
+(0.05 mm, 0.5 and 0.1 steps) of smallest mean bound whose coverage of the true p95 is 95-99 %
+at each of 0×, 1× and 2× noise on captures 4-7 of the 15 robustness objects (seeds the trials
+do not use; `benchmarks/perception_refinement.py --captures 4 --first-capture 4`); captures
+0-3 (the robustness seeds among them) are held out from it."""
 
 
 def vertex_normals(v: np.ndarray) -> np.ndarray:
@@ -66,10 +70,12 @@ def boundary_sigma_mm(vertices_mm: np.ndarray, covariance_mm2: np.ndarray) -> np
     return np.concatenate(out)
 
 
-def calibrated_bound_mm(vertices_mm: np.ndarray, covariance_mm2: np.ndarray) -> float:
+def calibrated_bound_mm(
+    vertices_mm: np.ndarray, covariance_mm2: np.ndarray, depth_sigma_mm: float
+) -> float:
     """The bound of the module docstring (mm)."""
     sigma = boundary_sigma_mm(vertices_mm, covariance_mm2)
-    return float(MODEL_MM + SIGMA_FACTOR * np.percentile(sigma, 95))
+    return float(MODEL_MM + SIGMA_FACTOR * np.percentile(sigma, 95) + NOISE_FACTOR * depth_sigma_mm)
 
 
 def two_way_boundary_p95_mm(perceived: Polygon, truth: Polygon) -> dict[str, float]:

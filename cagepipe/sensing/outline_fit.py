@@ -11,11 +11,9 @@ frames' mean depth and amplitude of the pixels near the outline.
    from the outline is inserted while it lies more than `INSERT_MM` away (thin parts the
    data show are kept).
 3. Robust least squares (scipy `least_squares`, trust region, soft-L1 loss at `LOSS_SCALE`
-   standard errors; the Jacobian by forward differences,
-   each vertex rendered over only the pixels its two edges reach; the range bias, the
-   reflectivities and the prior exactly), from wide to narrow coverage ramps; then every
-   vertex the fit places within two standard errors of its neighbours' chord is removed and
-   the fit repeated.
+   standard errors; forward-difference Jacobian over only the pixels a vertex's edges reach,
+   exact for the bias, reflectivities and prior), from wide to narrow coverage ramps; then
+   every vertex within two standard errors of its neighbours' chord is removed and refitted.
 4. The covariance of the parameters is s² (JᵀJ)⁻¹ (s² the reduced χ² of the loss, J the
    loss-weighted Jacobian scipy returns); its 2 × 2 blocks are the vertices' covariances
    (mm², base frame).
@@ -93,6 +91,8 @@ class RefinedOutline:
         Pixels in the fit.
     n_evaluations : int
         Forward-model evaluations (of all pixels, or in the Jacobian of those one vertex reaches).
+    depth_sigma_mm : float
+        Median standard error of the fit's pixels' mean depth (noise / √frames, with the floor).
     """
 
     vertices_mm: np.ndarray
@@ -101,6 +101,7 @@ class RefinedOutline:
     reduced_chi2: float
     n_pixels: int
     n_evaluations: int
+    depth_sigma_mm: float
 
 
 @dataclass(frozen=True, eq=False)
@@ -284,14 +285,15 @@ class _Problem:
         )
 
 
-def _observation(capture: Capture, frame_indices: list[int], keep: np.ndarray) -> _Observation:
+def _observation(capture: Capture, frame_indices: list[int], keep: np.ndarray):
+    """(the `keep` pixels' observation, the whole image's mean depth (H, W) in mm)."""
     z = np.stack([capture.frames[i].xyz_mm[..., 2] for i in frame_indices]).astype(np.float64)
     a = np.stack([capture.frames[i].intensity for i in frame_indices]).astype(np.float64)
     depth, depth_sigma = _frame_means(z, DEPTH_FLOOR_MM)
     amp, amp_sigma = _frame_means(a, AMPLITUDE_FLOOR)
     pixels = np.argwhere(keep)
     r, c = pixels.T
-    return _Observation(pixels, depth[r, c], depth_sigma[r, c], amp[r, c], amp_sigma[r, c])
+    return _Observation(pixels, depth[r, c], depth_sigma[r, c], amp[r, c], amp_sigma[r, c]), depth
 
 
 def _coverage_contour(
@@ -458,13 +460,11 @@ def refine_outline(
     near = (np.minimum(np.abs(sd_low), np.abs(sd_top)) < band) | grown
     keep = near & ~((sd_low > band) & (sd_top > band))
     keep[[0, -1], :] = keep[:, [0, -1]] = False
-    obs = _observation(capture, frame_indices, keep)
+    obs, depth_image = _observation(capture, frame_indices, keep)
     if np.isfinite(obs.depth_mm).sum() < 20:
         raise RefinementError(f"{int(np.isfinite(obs.depth_mm).sum())} pixels with a depth")
     rays = PixelRays.of(cam, T, obs.pixels, plate_z_mm=plate_z_mm)
     scene = _initial_scene(rays, obs, v0, height_mm)
-    z = np.stack([capture.frames[i].xyz_mm[..., 2] for i in frame_indices]).astype(np.float64)
-    depth_image, _ = _frame_means(z, DEPTH_FLOOR_MM)
     contour = _coverage_contour(capture, depth_image, scene, plate_z_mm)
     sub = pixel_side_mm / rays.dirs.shape[1] ** 0.5
     inserted = _ccw(_merge_close(_insert_from_contour(v0, contour)))
@@ -494,7 +494,6 @@ def refine_outline(
             break
     else:
         raise RefinementError(reason)
-    scene = s
-    x = res.x
-    dof = max(len(res.fun) - len(x), 1)
-    return RefinedOutline(v, cov, scene, float(2 * res.cost / dof), len(obs.pixels), evaluations)
+    dof = max(len(res.fun) - len(res.x), 1)
+    return RefinedOutline(v, cov, s, float(2 * res.cost / dof), len(obs.pixels), evaluations,
+                          float(np.median(obs.depth_sigma_mm)))  # fmt: skip

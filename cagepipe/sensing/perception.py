@@ -179,8 +179,8 @@ def perceive(capture: Capture, *, options: PerceptionOptions | None = None) -> P
         refined = _refine(capture, frames, polygon, height, quality, options)
         polygon, height = Polygon(refined.vertices_mm), refined.scene.height_mm
         covariance = refined.covariance_mm2
-        quality |= {"outline_method": "refined", "error_bound_mm": _round(
-            calibrated_bound_mm(refined.vertices_mm, refined.covariance_mm2))}  # fmt: skip
+        bound_mm = calibrated_bound_mm(refined.vertices_mm, covariance, refined.depth_sigma_mm)
+        quality |= {"outline_method": "refined", "error_bound_mm": _round(bound_mm)}
     except (RefinementError, PolygonError) as exc:
         bound = error_bound(
             polygon,
@@ -234,6 +234,7 @@ def _refine(
         "fit_pixels": refined.n_pixels,
         "fit_evaluations": refined.n_evaluations,
         "fit_range_bias_mm": _round(refined.scene.bias_mm),
+        "fit_depth_sigma_mm": _round(refined.depth_sigma_mm, 4),
         "n_vertices": len(refined.vertices_mm),
     }
     return refined

@@ -112,3 +112,13 @@ def test_the_covariance_is_one_2x2_block_per_vertex_in_the_polygon_file():
     content["vertex_covariance_mm2"] = content["vertex_covariance_mm2"][:-1]
     with pytest.raises(InputFileError, match="expected"):
         vertex_covariance_mm2(content)
+
+
+def test_the_refined_bound_covers_the_true_p95_and_grows_with_the_depth_noise():
+    bounds = []
+    for noise in (0.0, 1.0, 2.0):
+        seen = perceive(_capture(SQUARE, (300.0, 1.0, 0.4), noise=noise, seed=3), options=REFINED)
+        assert seen.quality["outline_method"] == "refined"
+        assert seen.quality["error_bound_mm"] >= seen.quality["boundary_p95_perceived_to_true_mm"]
+        bounds.append(seen.quality["error_bound_mm"])
+    assert bounds[0] < bounds[1] < bounds[2]
