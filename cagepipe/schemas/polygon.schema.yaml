@@ -61,7 +61,7 @@ properties:
     required: [frames, frames_used, valid, plane, above_plane, target]
     additionalProperties: {type: integer, minimum: 0}
   quality:
-    description: plane fit (rms, inlier fraction, tilt, plate z), height spread, enclosing diameter, area, vertices, simplification error, pixel footprint, inside density, outline_method (refined | fallback) with outline_fallback_reason, error_bound_mm (calibrated bound of the refined outline, or the fused top view's bound with frame_residual_rms_mm, fused_sigma_mm, bound_frames), the fit's figures (fit_reduced_chi2, fit_pixels, fit_evaluations, fit_range_bias_mm) and, for simulated captures, boundary_p95_perceived_to_true_mm and boundary_p95_true_to_perceived_mm
+    description: plane fit (rms, inlier fraction, tilt, plate z), height spread, enclosing diameter, area, vertices, simplification error, pixel footprint, inside density, outline_method (refined | fallback) with outline_fallback_reason, error_bound_mm (calibrated bound of the refined outline, or the fused top view's bound with frame_residual_rms_mm, fused_sigma_mm, bound_frames), the fit's figures (fit_reduced_chi2, fit_pixels, fit_evaluations, fit_range_bias_mm, fit_depth_sigma_mm) and, for simulated captures, boundary_p95_perceived_to_true_mm and boundary_p95_true_to_perceived_mm
     type: object
   elapsed_ms:
     description: perception time of the capture
