@@ -24,12 +24,17 @@ def boundary_error_mm(perceived: Polygon, truth: Polygon, *, percentile: float =
     return float(np.percentile(boundary_distances_mm(perceived, truth), percentile))
 
 
+def iou(a: shapely.Geometry, b: shapely.Geometry) -> float:
+    """Intersection over union of two areas (0 when both are empty)."""
+    union = shapely.union(a, b).area
+    return float(shapely.intersection(a, b).area / union) if union > 0 else 0.0
+
+
 def polygon_error(perceived: Polygon, truth: Polygon) -> dict[str, float]:
     """IoU, Hausdorff distance (mm) and centroid error (mm) of a polygon against the truth."""
     a, b = perceived.geometry, truth.geometry
-    union = shapely.union(a, b).area
     return {
-        "iou": float(shapely.intersection(a, b).area / union) if union > 0 else 0.0,
+        "iou": iou(a, b),
         "hausdorff_mm": float(shapely.hausdorff_distance(a.boundary, b.boundary, densify=0.05)),
         "centroid_error_mm": float(shapely.distance(a.centroid, b.centroid)),
     }

@@ -31,6 +31,7 @@ from scipy.optimize import least_squares
 from scipy.sparse import csr_matrix
 
 from cagepipe.errors import CagepipeError
+from cagepipe.sensing.outline_accuracy import iou
 from cagepipe.sensing.outline_error import vertex_covariance_mm2, vertex_normals
 from cagepipe.sensing.sensor_model import (
     PixelRays,
@@ -380,11 +381,6 @@ def _sharpened(v: np.ndarray, short_mm: float) -> np.ndarray:
     return np.array(out)
 
 
-def _iou(a, b) -> float:
-    union = shapely.union(a, b).area
-    return float(shapely.intersection(a, b).area / union) if union > 0 else 0.0
-
-
 def _unfolded(v: np.ndarray) -> np.ndarray | None:
     """The largest simple piece of a self-intersecting outline (its small loops cut off), as
     counter-clockwise vertices; None when none has three vertices."""
@@ -480,14 +476,17 @@ def refine_outline(
                 continue
         v, s, res, cov, n_eval = _fit_rounds(rays, obs, start, scene, pixel_side_mm, sub, max_nfev)
         evaluations += n_eval
+        # a vertex beyond the band has no pixel to hold it (it runs off as a needle): one or
+        # two of them are dropped; more make a failed fit
+        kept = shapely.distance(shapely.points(v), reference.exterior) <= band
+        if 1 <= (~kept).sum() <= 2 and kept.sum() >= 3:
+            v, cov = v[kept], cov[kept]
         geometry = shapely.Polygon(v)
         if not geometry.is_valid or geometry.area <= 0:
             reason = "the fitted outline is not a simple polygon"
-        elif _iou(geometry, reference) < MIN_IOU_WITH_INITIAL:
-            reason = (
-                f"the fitted outline left the data's half-level outline (IoU "
-                f"{_iou(geometry, reference):.2f} < {MIN_IOU_WITH_INITIAL})"
-            )
+        elif (overlap := iou(geometry, reference)) < MIN_IOU_WITH_INITIAL:
+            reason = (f"the fitted outline left the data's half-level outline (IoU "
+                      f"{overlap:.2f} < {MIN_IOU_WITH_INITIAL})")  # fmt: skip
         elif not np.all(np.isfinite(cov)):
             reason = "the fit's covariance is not finite"
         else:
