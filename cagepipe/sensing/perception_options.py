@@ -25,7 +25,7 @@ class PerceptionOptions:
     cell_mm : float
         Top-view mask resolution.
     smoothing_mm : float
-        Gaussian σ of the top-view point density; its half level is the outline.
+        Gaussian σ of the top-view point density; its edge level is the outline (`top_view`).
     simplify_tolerance_mm : float
         `approxPolyDP` tolerance (largest distance of the contour from the polygon).
     max_diameter_mm : float

@@ -1,5 +1,15 @@
 """The top view: the frames' target points projected on the plate, fused into a point density
-raster, and the outline traced at its half level (simplified with `approxPolyDP`)."""
+raster, and the outline traced at its edge level (simplified with `approxPolyDP`).
+
+The density is the object's top face blurred by the smoothing (and the pixel footprint). A
+straight edge of a wide part lies at density 1/2; a part narrower than the blur never
+reaches 1, and its edges lie at a lower level: for a strip whose blurred peak is P, the edge
+is at ½·erf(2·erf⁻¹(P)) (0.5 for P = 1, tending to P as the strip thins). Each cell is
+therefore cut at that level of its local peak (the density's maximum within
+`RIDGE_RADIUS_MM`), so thin parts and thin objects keep their extent instead of shrinking to
+their ridge or vanishing; where the local peak is below `MIN_RIDGE` (stray points) the level
+stays 1/2.
+"""
 
 from __future__ import annotations
 
@@ -7,12 +17,20 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from scipy.special import erf, erfinv
 
 from cagepipe.errors import PolygonError
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.sensing.frame_segmentation import FrameResult
 from cagepipe.sensing.perception_options import PerceptionOptions
 from cagepipe.sensing.sr4000 import Capture
+
+RIDGE_RADIUS_MM = 2.0
+"""Radius of the local peak (mm). Chosen on `robustness_full`'s 155 objects at 1× (capture 0,
+top view): 1.5 / 2.0 / 2.5 mm gave median Hausdorff 7.2 / 7.8 / 8.6 mm and median p95 perceived
+→ true 2.62 / 2.49 / 2.47 mm (1/2 everywhere: 9.0 and 2.46 mm, three captures without a target)."""
+MIN_RIDGE = 0.15
+"""Local peaks below this are stray points: their cells keep the level 1/2."""
 
 
 def _footprint_area_mm2(capture: Capture, frames) -> float:
@@ -36,7 +54,7 @@ class TopView:
     density : (H, W) float32 ndarray
         Point density relative to a fully covered surface (1 inside, 0 outside, 1/2 at edges).
     mask : (H, W) uint8 ndarray
-        The largest 8-connected blob of density >= 1/2 (rows y, columns x).
+        The largest 8-connected blob of density at or above the edge level (rows y, columns x).
     origin_mm : (2,) ndarray
         Base-frame (x, y) of pixel (0, 0)'s corner.
     footprint_mm2 : float
@@ -53,7 +71,7 @@ def fuse_top_view(
     capture: Capture, used: list[FrameResult], options: PerceptionOptions
 ) -> TopView | None:
     """Project each frame's target along its plane normal and fuse the frames' point density
-    on a grid of `options.cell_mm`; None when no pixel reaches half coverage."""
+    on a grid of `options.cell_mm`; None when no cell reaches its edge level."""
     pts = []
     for f in used:
         p = f.points_base_mm[f.target]
@@ -70,12 +88,21 @@ def fuse_top_view(
         (0, 0),
         options.smoothing_mm / options.cell_mm,
     ) * (footprint / options.cell_mm**2 / len(used))
-    fused = (density >= 0.5).astype(np.uint8)
+    fused = (density >= _edge_level(density, options)).astype(np.uint8)
     count, labels, stats, _ = cv2.connectedComponentsWithStats(fused, connectivity=8)
     if count < 2:
         return None
     keep = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
     return TopView(density, (labels == keep).astype(np.uint8), origin, footprint)
+
+
+def _edge_level(density: np.ndarray, options: PerceptionOptions) -> np.ndarray:
+    """Per cell, the edge level ½·erf(2·erf⁻¹(P)) of its local peak P (module docstring)."""
+    r = max(1, round(RIDGE_RADIUS_MM / options.cell_mm))
+    disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+    peak = np.clip(cv2.dilate(density, disk), 0.0, 1.0 - 1e-9)
+    level = 0.5 * erf(2.0 * erfinv(peak))
+    return np.where(peak >= MIN_RIDGE, level, 0.5)
 
 
 def trace_outline(view: TopView, options: PerceptionOptions) -> tuple[np.ndarray, np.ndarray]:

@@ -62,6 +62,23 @@ def test_concave_shape_keeps_its_notch():
     assert err["iou"] > 0.8
 
 
+@pytest.mark.parametrize("width_mm", [4.0, 5.0])
+def test_an_object_narrower_than_the_blur_keeps_its_length_and_width(width_mm):
+    # its density never reaches 1: cut at 1/2 it shrinks to its ridge (or vanishes)
+    strip = np.array([[-20.0, -width_mm / 2], [20.0, -width_mm / 2], [20.0, width_mm / 2],
+                      [-20.0, width_mm / 2]])  # fmt: skip
+    cap = simulate_capture(strip, (300.0, 0.0, 0.7), height_mm=30.0, n_frames=20, seed=4)
+    result = perceive(cap)
+    assert result.verdict == "target"
+    truth = Polygon(cap.truth.polygon_table_mm)
+    err = polygon_error(result.polygon, truth)
+    assert err["hausdorff_mm"] < 5.0
+    assert err["iou"] > 0.55
+    corners = np.asarray(result.polygon.geometry.minimum_rotated_rectangle.exterior.coords)
+    sides = sorted(np.linalg.norm(np.diff(corners, axis=0), axis=1))
+    assert sides[-1] > 32.0 and sides[0] < width_mm + 4.0  # 40 mm long, ends rounded
+
+
 def test_two_targets_largest_by_default_second_by_id():
     small = Polygon(BOX * 0.5).transformed(300.0, 110.0, 0.0).vertices_mm
     cap = simulate_capture(BOX, (300.0, -20.0, 0.0), n_frames=2, extra_objects=[(small, 30.0)])
