@@ -1,6 +1,6 @@
 """Fit the outline sampler's mean and spread to the top view's boundary errors, on held-out objects.
 
-The top view (Gaussian-smoothed point density, half level, simplified) rounds convex corners
+The top view (Gaussian-smoothed point density, edge level, simplified) rounds convex corners
 off and fills concavities in. This measures it: every 2 mm along each perceived outline, the
 signed distance e to the true outline (positive where the truth lies outside), in units of the
 capture's error bound, against the outline's turning τ over ±4 mm of arc

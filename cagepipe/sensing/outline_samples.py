@@ -91,11 +91,11 @@ class SamplerSettings:
 
 TOP_VIEW_OUTLINE = "fallback"
 """quality.outline_method of a top-view outline (perception's fallback from the outline fit)."""
-TOP_VIEW_SAMPLER = SamplerSettings(scale=0.57, outward=-0.34, bend=1.16)
+TOP_VIEW_SAMPLER = SamplerSettings(scale=0.57, outward=-0.75, bend=1.06)
 """The sampler fitted to the top view's boundary errors (benchmarks/outline_error_model.py: on
-40 held-out objects at SR4000 1×, e / bound = −0.099 + 0.334 τ with spread 0.288): the top
-view's outline is nearly unbiased on straight edges, rounds convex corners off and fills
-concavities in, and its error is a third of its bound."""
+40 held-out objects at SR4000 1×, e / bound = −0.218 + 0.308 τ with spread 0.290): the top
+view's outline lies a little outside the truth on straight edges (its edge level), rounds convex
+corners off and fills concavities in, and its error is a third of its bound."""
 
 
 def sampler_for(outline_method: str | None) -> SamplerSettings:
