@@ -99,6 +99,7 @@ def _measure(capture, refine: bool, seed: int) -> dict:
         "p95_seen_to_true_mm": two["boundary_p95_perceived_to_true_mm"],
         "p95_true_to_seen_mm": two["boundary_p95_true_to_perceived_mm"],
         "bound_mm": np.nan if bound is None else bound,
+        "fit_depth_sigma_mm": seen.quality.get("fit_depth_sigma_mm", np.nan),
         "method": seen.quality.get("outline_method"),
         "reason": seen.quality.get("outline_fallback_reason", ""),
         "n_vertices": len(seen.polygon.vertices_mm),

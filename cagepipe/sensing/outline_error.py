@@ -30,8 +30,9 @@ NOISE_FACTOR = 0.3
 """Multiple of the depth standard error s_z in the bound. The three are the round triple
 (0.05 mm, 0.5 and 0.1 steps) of smallest mean bound whose coverage of the true p95 is 95-99 %
 at each of 0×, 1× and 2× noise on captures 4-7 of the 15 robustness objects (seeds the trials
-do not use; `benchmarks/perception_refinement.py --captures 4 --first-capture 4`); captures
-0-3 (the robustness seeds among them) are held out from it."""
+do not use; a grid search over the rows of `benchmarks/perception_refinement.py --captures 4
+--first-capture 4 --tsv F`: bound, true p95, fit_depth_sigma_mm); captures 0-3 (the robustness
+seeds among them) are held out from it."""
 
 
 def vertex_normals(v: np.ndarray) -> np.ndarray:
