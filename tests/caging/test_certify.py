@@ -18,6 +18,7 @@ from cagepipe.caging.certify import (
     FREE,
     MARGINAL,
     MARGINAL_FACTOR,
+    UNDECIDED,
     WALL,
     CertifyError,
     Refinement,
@@ -276,3 +277,25 @@ def test_delta_passage_closed_by_an_overlap_above_two_delta_is_a_cage():
     assert cert.proof == CAGE
     thinner = rectangle(side_gap_width(30.0, -2.5 * DELTA), H, R_F - DELTA)
     assert certify(disk(30.0), thinner, np.zeros(3)).proof == CAGE
+
+
+@pytest.mark.parametrize("overlap", [DELTA / 4, DELTA])
+def test_delta_rounds_spent_on_a_passage_closed_below_two_delta_still_decide_it_marginal(overlap):
+    # one round leaves the leak in coarse boxes: without δ that is undecided; with δ an exact
+    # path for fingers thinner by 2δ through the leak proves the marginal answer
+    formation = rectangle(side_gap_width(30.0, -overlap), H, R_F)
+    hurried = certify(disk(30.0), formation, np.zeros(3), refinement=Refinement(max_rounds=1))
+    assert hurried.proof == UNDECIDED
+    cert = certify(disk(30.0), formation, np.zeros(3),
+                   refinement=Refinement(delta_mm=DELTA, max_rounds=1))  # fmt: skip
+    assert cert.proof == MARGINAL
+    assert -MARGINAL_FACTOR * DELTA < cert.marginal_gap_mm <= -overlap + 0.02
+    thinner = rectangle(side_gap_width(30.0, -overlap), H, R_F + cert.marginal_gap_mm - 0.05)
+    assert certify(disk(30.0), thinner, np.zeros(3)).proof == ESCAPE
+
+
+def test_delta_rounds_spent_on_a_passage_closed_above_two_delta_stay_undecided():
+    formation = rectangle(side_gap_width(30.0, -2.5 * DELTA), H, R_F)
+    cert = certify(disk(30.0), formation, np.zeros(3),
+                   refinement=Refinement(delta_mm=DELTA, max_rounds=1))  # fmt: skip
+    assert cert.proof == UNDECIDED

@@ -24,8 +24,9 @@ reaching a far box means reaching infinity.
 With a tolerance δ (`Refinement.delta_mm`) walls are boxes where fingers thinner by δ collide,
 so a proven cage holds for them; the floor follows from δ, and a leak through floor boxes with
 no exact escape is MARGINAL: an escape proven for fingers thinner by less than
-`MARGINAL_FACTOR`·δ. Nothing is left undecided by the grids (the box budgets and the rounds
-may still stop a search: UNDECIDED).
+`MARGINAL_FACTOR`·δ. Nothing is left undecided by the grids. The box budgets and the rounds
+may still stop a search; then an exact path for fingers thinner by c·δ through one of the last
+leaks still proves MARGINAL, and only without one is the answer UNDECIDED.
 
 Modules, one concept each: `answers` (proofs, schedule, certificate), `options` (config
 section ``certify``), `field` (the distance lattice, exact workspace gaps), `block_table`

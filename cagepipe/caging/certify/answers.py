@@ -64,7 +64,8 @@ class Refinement:
         follows from δ (`MARGINAL_FACTOR`; the two floors above are not used). A leak through
         floor boxes with no exact escape is then MARGINAL. None: no tolerance; the answer is
         UNDECIDED when the floors are reached. Either way the box budgets and `max_rounds`
-        may still stop a search early: UNDECIDED.
+        may still stop a search early: UNDECIDED (with δ, MARGINAL when an exact path for
+        fingers thinner by c·δ runs through one of the last leaks).
     """
 
     start_level: int = 0

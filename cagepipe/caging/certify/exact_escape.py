@@ -112,3 +112,19 @@ def exact_escape(
     finally:
         for slots, old in reversed(saved):
             part.restore(slots, old)
+
+
+def thin_escape(
+    part: Partition, q: np.ndarray, search: Search, thinner_mm: float
+) -> EscapePath | None:
+    """An exact path from q through the chain of `search` for fingers thinner by
+    `thinner_mm` (mm), or None when none is found (nothing proven). The path's gaps are
+    given for the true fingers: above -`thinner_mm` all along it."""
+    g = part.geom
+    points, lo, hi, free, owner = _path_to(part, search, q)
+    escape, _ = exact_chain(g.segments, g.offsets, g.finger_radius_mm - thinner_mm, g.reach_mm,
+                            points, lo, hi, free, owner, every_box=False)  # fmt: skip
+    if escape is None:
+        return None
+    gap = escape.narrowest_gap_mm - thinner_mm
+    return EscapePath(escape.configurations, gap, escape.narrowest_at)

@@ -21,6 +21,7 @@ from cagepipe.caging.cspace import Grid
 
 EXHAUSTED, REACHED_FAR, CAPPED = 0, 1, 2
 _WINDOW_BOXES = 12_000_000  # boxes of all levels' windows of one certification together
+_RECENT_LEAKS = 8  # leaks kept for a last exact path (`Partition.remember_leak`)
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,6 +101,14 @@ class Partition:
         self.found: dict = {}  # box → configuration found in it by the exact escape search
         self.blocked_mm: float | None = None  # see Certificate.blocked_clearance_mm
         self.marginal_gap_mm: float | None = None  # see Certificate.marginal_gap_mm
+        self.recent_leaks: list[Search] = []  # the last few leaks' chains (`remember_leak`)
+
+    def remember_leak(self, leak: np.ndarray) -> None:
+        """Keep a leak's chain of boxes (N, 5, from q's box to a far one) among the last
+        `_RECENT_LEAKS`, for a last exact path when the rounds stop undecided."""
+        n = len(leak)
+        chain = Search(REACHED_FAR, leak.copy(), np.arange(n, dtype=np.int64) - 1, n - 1)
+        self.recent_leaks = [*self.recent_leaks[1 - _RECENT_LEAKS :], chain]
 
     def _table_index(self, boxes: np.ndarray) -> np.ndarray:
         """Block index (`block_table`) of boxes (level, t, i, j) (-1 off the levels)."""

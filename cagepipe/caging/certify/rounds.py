@@ -13,7 +13,9 @@ then outermost first:
    passages narrower than the boxes' margins ρ are proven this way.
 3. Otherwise the uncertain boxes along the leak are split (next level) and the search runs
    again; when the leak runs through floor boxes only and no exact path is found, or after
-   `Refinement.max_rounds` rounds, the answer is **undecided**, with the level reached.
+   `Refinement.max_rounds` rounds, the answer is **undecided**, with the level reached
+   (with δ: **marginal** when an exact path for fingers thinner by c·δ runs through one of
+   the last leaks, or at the floor, where the leak's gap bound proves it).
    The first rounds search the whole component again; later ones go on with the search kept
    from the round before (only what the splits changed is searched again, `sweep.Sweep`) and
    split several leaks each (1, 2, 4, ... up to 64), so that leaks closing only at the floor,
@@ -37,7 +39,7 @@ from cagepipe.caging.certify.answers import (
     Refinement,
     Region,
 )
-from cagepipe.caging.certify.exact_escape import exact_escape
+from cagepipe.caging.certify.exact_escape import exact_escape, thin_escape
 from cagepipe.caging.certify.field import box_gaps, geometry
 from cagepipe.caging.certify.levels import FREE, UNCERTAIN
 from cagepipe.caging.certify.partition import CAPPED, EXHAUSTED, REACHED_FAR, Partition, Search
@@ -119,8 +121,8 @@ def _decide(part: Partition, q: np.ndarray, refinement: Refinement):
             sweep = Sweep(part, q, refinement.max_boxes) if sweep is None else sweep
             answer = _kept_round(part, q, sweep, n_round - _FRESH_ROUNDS, refinement)
         if answer is not None:
-            return answer
-    return UNDECIDED, None, None
+            return _thin_path(part, q) if answer[0] == UNDECIDED else answer
+    return _thin_path(part, q)
 
 
 def _fresh_round(part: Partition, q: np.ndarray, refinement: Refinement) -> tuple | None:
@@ -138,6 +140,7 @@ def _fresh_round(part: Partition, q: np.ndarray, refinement: Refinement) -> tupl
     escape = exact_escape(part, q, walls, attempts=attempts, cap=cap, current=True)
     if escape is not None:
         return ESCAPE, None, escape
+    part.remember_leak(leak)
     if coarse and _thin_escape(part, leak):
         return MARGINAL, None, None
     if part.mark(leak, reach=refinement.leak_reach) == 0:
@@ -178,6 +181,7 @@ def _kept_round(
                 return ESCAPE, None, escape
             if _thin_escape(part, leak):
                 return MARGINAL, None, None
+        part.remember_leak(leak)
         leaks.append(leak)
         if len(leaks) < most:  # the way out: the uncertain boxes around its last box
             sweep.cut(part.around(splittable[-1:], reach=refinement.leak_reach))
@@ -204,6 +208,25 @@ def _at_floor(part: Partition, leak: np.ndarray) -> tuple:
     if not _thin_escape(part, leak):
         raise AssertionError(f"a floor leak's gap bound {part.marginal_gap_mm} mm is ≤ -c·δ")
     return MARGINAL, None, None
+
+
+def _thin_path(part: Partition, q: np.ndarray) -> tuple:
+    """The answer when the rounds stop undecided (a box budget or the rounds spent): with
+    δ, an exact path for fingers thinner by c·δ through one of the last leaks
+    (`Partition.recent_leaks`, newest first; `exact_escape.thin_escape`) proves it MARGINAL
+    with that path's gap for the true fingers, in (-c·δ, 0] (ESCAPE when positive); else
+    UNDECIDED."""
+    if part.delta_mm == 0:
+        return UNDECIDED, None, None
+    for leak in reversed(part.recent_leaks):
+        path = thin_escape(part, q, leak, MARGINAL_FACTOR * part.delta_mm)
+        if path is None:
+            continue
+        if path.narrowest_gap_mm > 0:
+            return ESCAPE, None, path
+        part.marginal_gap_mm = path.narrowest_gap_mm
+        return MARGINAL, None, None
+    return UNDECIDED, None, None
 
 
 def _thin_escape(part: Partition, leak: np.ndarray) -> bool:
