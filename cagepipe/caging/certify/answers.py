@@ -179,7 +179,9 @@ class Certificate:
     marginal_gap_mm : float or None
         MARGINAL only: a lower bound (mm, in (-MARGINAL_FACTOR·δ, 0)) on the true fingers'
         gap along an escape through the leak's floor boxes; fingers thinner by its magnitude
-        escape, so the cage, if it is one, is closed by an overlap below it.
+        escape, so the cage, if it is one, is closed by an overlap below it. When the rounds
+        ran out first: the narrowest true-finger gap met along an exact path of fingers
+        thinner by c·δ (in (-c·δ, 0]; the path is proven for those fingers).
     """
 
     proof: str

@@ -45,7 +45,7 @@ from cagepipe.caging.certify.levels import FREE, UNCERTAIN
 from cagepipe.caging.certify.partition import CAPPED, EXHAUSTED, REACHED_FAR, Partition, Search
 from cagepipe.caging.certify.sweep import Sweep
 from cagepipe.caging.cspace import Grid
-from cagepipe.caging.escape import clearance
+from cagepipe.caging.escape import clearance, confirm_path
 from cagepipe.caging.regions import CageResult
 from cagepipe.geometry.formation import Formation
 from cagepipe.geometry.polygon import Polygon
@@ -213,18 +213,22 @@ def _at_floor(part: Partition, leak: np.ndarray) -> tuple:
 def _thin_path(part: Partition, q: np.ndarray) -> tuple:
     """The answer when the rounds stop undecided (a box budget or the rounds spent): with
     δ, an exact path for fingers thinner by c·δ through one of the last leaks
-    (`Partition.recent_leaks`, newest first; `exact_escape.thin_escape`) proves it MARGINAL
-    with that path's gap for the true fingers, in (-c·δ, 0] (ESCAPE when positive); else
-    UNDECIDED."""
+    (`Partition.recent_leaks`, newest first; `exact_escape.thin_escape`) proves it MARGINAL,
+    with the narrowest true-finger gap met along it, in (-c·δ, 0]; ESCAPE when the same path
+    is confirmed for the true fingers too (`escape.confirm_path`); else UNDECIDED."""
     if part.delta_mm == 0:
         return UNDECIDED, None, None
+    g = part.geom
     for leak in reversed(part.recent_leaks):
         path = thin_escape(part, q, leak, MARGINAL_FACTOR * part.delta_mm)
         if path is None:
             continue
         if path.narrowest_gap_mm > 0:
-            return ESCAPE, None, path
-        part.marginal_gap_mm = path.narrowest_gap_mm
+            true = confirm_path(g.segments, g.offsets, g.finger_radius_mm, g.reach_mm,
+                                path.configurations)  # fmt: skip
+            if true is not None:
+                return ESCAPE, None, true
+        part.marginal_gap_mm = min(path.narrowest_gap_mm, 0.0)
         return MARGINAL, None, None
     return UNDECIDED, None, None
 
