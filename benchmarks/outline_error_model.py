@@ -1,19 +1,28 @@
-"""Fit the outline sampler's mean and spread to the top view's boundary errors, on held-out objects.
+"""Fit the outline sampler's mean, spread and tails to the top view's errors, on held-out objects.
 
 The top view (Gaussian-smoothed point density, edge level, simplified) rounds convex corners
-off and fills concavities in. This measures it: every 2 mm along each perceived outline, the
-signed distance e to the true outline (positive where the truth lies outside), in units of the
-capture's error bound, against the outline's turning τ over ±4 mm of arc
-(`sensing.outline_samples.turning_rad`). It fits e / bound = a + b · clip(τ, ±1.5) with a
-soft-L1 loss (`scipy.optimize.least_squares`), takes the residuals' spread s (1.4826 × their
-median absolute deviation) and prints the `SamplerSettings` that reproduce it: scale =
-1.96 · s, outward = a / s, bend = b / s. The objects are the held-out ones of
-`chance_sampler_fit.py` (seed 1008, none of `robustness_full`'s), one capture each at SR4000 1×,
-perceived as `robustness_full` perceives (the top view). `--levels` fits each noise level
-apart as well (the sampler's settings are the 1× fit).
+off, fills concavities in and misses thin parts. This measures it where the sampler is judged
+(`outline_samples.envelope_coverage`): every 2 mm along each true outline, the signed distance e
+to the perceived outline (mm, positive where the truth lies outside), the capture's error bound
+b and the perceived outline's turning τ over ±4 mm of arc at the nearest perceived point
+(`sensing.outline_samples.turning_rad`), at each SR4000 noise level of `--levels`. (Measured
+from the perceived side, a missed spike would not show.) It fits the
+sampler's model of the error by maximum likelihood over all levels at once
+(`scipy.optimize.minimize`):
+
+    e = σ (a + c · clip(τ, ±1.5) + ε),  σ = √(f² + (k · b)²),  ε ~ Student t with ν dof,
+
+and prints the `SamplerSettings` that reproduce it: floor_mm = f, scale = 1.96 k, outward = a,
+bend = c, dof = ν. A spread that grows in quadrature with the bound fits the three levels at
+once (a capture without noise still has a cell of doubt); the t's tails are the missed spikes
+and filled hollows. Points along one outline are correlated, so the likelihood is a
+pseudo-likelihood; its estimates are consistent, their standard errors are not printed. The
+objects are the held-out ones of `chance_sampler_fit.py` (seed 1008, none of
+`robustness_full`'s), one capture each, perceived as `robustness_full` perceives (the top
+view). `--out` keeps the points (parquet), `--table` refits from them.
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/outline_error_model.py [--processes 2]
-        [--random 8] [--mpeg7 16] [--levels 1]
+        [--random 8] [--mpeg7 16] [--levels 0 1 2] [--out F | --table F]
 """
 
 from __future__ import annotations
@@ -27,7 +36,8 @@ import pandas as pd
 import shapely
 from chance_full_set import full_set_options
 from chance_sampler_fit import held_out_objects
-from scipy.optimize import least_squares
+from scipy.optimize import minimize
+from scipy.stats import t as student_t
 
 from cagepipe.robustness.conditions import Condition
 from cagepipe.robustness.trials import capture_draw, see
@@ -39,8 +49,9 @@ CLIP_RAD = 1.5
 
 
 def errors(obj, options, level: float) -> pd.DataFrame | None:
-    """Per point of the object's perceived outline at SR4000 noise `level`: e / bound, the
-    bound (mm) and the turning τ (rad)."""
+    """Per point of the object's true outline at SR4000 noise `level`: its signed distance e
+    to the perceived outline (mm, positive outside it), the bound (mm) and the perceived
+    outline's turning τ at the nearest perceived point (rad)."""
     pose, _, seed = capture_draw(obj, options, 0)
     truth = obj.polygon.transformed(*pose)
     seen = see(obj, pose, truth, Condition("shape", level, level), seed, options)
@@ -49,13 +60,13 @@ def errors(obj, options, level: float) -> pd.DataFrame | None:
     ring = np.asarray(seen.polygon.vertices_mm, dtype=np.float64)
     ring = ring if shapely.Polygon(ring).exterior.is_ccw else ring[::-1]
     points, _ = _resample(ring, SPACING_MM)
-    at = shapely.points(points)
-    distance = shapely.distance(truth.geometry.boundary, at)
-    e = np.where(shapely.contains(truth.geometry, at), distance, -distance)
     turn = turning_rad(points, round(ARC_MM / SPACING_MM))
-    return pd.DataFrame(
-        {"object": obj.id, "u": e / seen.bound_mm, "bound": seen.bound_mm, "turn": turn}
-    )
+    true_points, _ = _resample(np.asarray(truth.vertices_mm, dtype=np.float64), SPACING_MM)
+    at = shapely.points(true_points)
+    distance = shapely.distance(seen.polygon.geometry.boundary, at)
+    e = np.where(shapely.contains(seen.polygon.geometry, at), -distance, distance)
+    nearest = np.argmin(np.sum((true_points[:, None] - points[None]) ** 2, axis=2), axis=1)
+    return pd.DataFrame({"object": obj.id, "e": e, "bound": seen.bound_mm, "turn": turn[nearest]})
 
 
 def main() -> None:
@@ -63,34 +74,55 @@ def main() -> None:
     ap.add_argument("--processes", type=int, default=2)
     ap.add_argument("--random", type=int, default=8, help="random shapes per group")
     ap.add_argument("--mpeg7", type=int, default=16, help="MPEG-7 silhouettes")
-    ap.add_argument("--levels", type=float, nargs="+", default=[1.0], help="SR4000 noise")
+    ap.add_argument("--levels", type=float, nargs="+", default=[0.0, 1.0, 2.0],
+                    help="SR4000 noise")  # fmt: skip
+    ap.add_argument("--out", default=None, help="keep the points as parquet")
+    ap.add_argument("--table", default=None, help="refit from points kept by --out")
     args = ap.parse_args()
-    o = full_set_options()
-    objects = held_out_objects(o, args.random, args.mpeg7)
-    for level in args.levels:
-        with Pool(args.processes) as pool:
-            parts = pool.map(partial(errors, options=o, level=level), objects)
-        fit(pd.concat([p for p in parts if p is not None]), level)
+    if args.table:
+        table = pd.read_parquet(args.table)
+    else:
+        o = full_set_options()
+        objects = held_out_objects(o, args.random, args.mpeg7)
+        parts = []
+        for level in args.levels:
+            with Pool(args.processes) as pool:
+                found = pool.map(partial(errors, options=o, level=level), objects)
+            parts += [p.assign(level=level) for p in found if p is not None]
+        table = pd.concat(parts, ignore_index=True)
+        if args.out:
+            table.to_parquet(args.out)
+    fit(table)
 
 
-def fit(table: pd.DataFrame, level: float) -> None:
-    """Print the fit of the module docstring on one level's points."""
+def fit(table: pd.DataFrame) -> None:
+    """Print the maximum-likelihood fit of the module docstring and its quantiles per level."""
+    e = table.e.to_numpy()
+    b = table.bound.to_numpy()
     tau = np.clip(table.turn.to_numpy(), -CLIP_RAD, CLIP_RAD)
-    u = table.u.to_numpy()
-    fit = least_squares(lambda ab: ab[0] + ab[1] * tau - u, [0.0, 0.0], loss="soft_l1",
-                        f_scale=0.3)  # fmt: skip
-    a, b = fit.x
-    residual = u - a - b * tau
-    s = 1.4826 * float(np.median(np.abs(residual - np.median(residual))))
-    bound = float(table.groupby("object").bound.first().median())
-    print(f"noise {level:g}x: {table.object.nunique()} objects, {len(table)} points, median "
-          f"bound {bound:.2f} mm; e / bound = {a:+.3f} {b:+.3f} τ, spread {s:.3f} "
-          f"({s * bound:.2f} mm)")  # fmt: skip
-    bins = pd.cut(tau, [-1.51, -0.75, -0.25, 0.25, 0.75, 1.51])
-    summary = table.assign(bin=bins).groupby("bin", observed=True).u
-    print(summary.describe(percentiles=[0.05, 0.5, 0.95])[["count", "5%", "50%", "95%"]].round(3))
-    print(f"SamplerSettings(scale={Z_95_HALF_NORMAL * s:.2f}, outward={a / s:.2f}, "
-          f"bend={b / s:.2f}, bend_arc_mm={ARC_MM:g})")  # fmt: skip
+
+    def spread(p):
+        return np.sqrt(np.exp(2 * p[0]) + (np.exp(p[1]) * b) ** 2)
+
+    def nll(p):
+        sigma = spread(p)
+        return -np.sum(student_t.logpdf(e / sigma - p[2] - p[3] * tau, np.exp(p[4]))
+                       - np.log(sigma))  # fmt: skip
+
+    best = minimize(nll, [np.log(0.5), np.log(0.3), 0.0, 0.0, np.log(4.0)], method="Nelder-Mead",
+                    options={"maxiter": 4000, "xatol": 1e-4, "fatol": 1e-3})  # fmt: skip
+    f, k, a, c, nu = np.exp(best.x[0]), np.exp(best.x[1]), best.x[2], best.x[3], np.exp(best.x[4])
+    u = e / spread(best.x) - a - c * tau
+    print(f"{table.object.nunique()} objects, {len(table)} points; σ = √({f:.3f}² + ({k:.3f} b)²) "
+          f"mm, mean {a:+.3f} {c:+.3f} τ (σ), t dof {nu:.2f}")  # fmt: skip
+    for level, rows in table.assign(u=u).groupby("level"):
+        q = np.quantile(rows.u, [0.025, 0.05, 0.25, 0.75, 0.95, 0.975])
+        t = student_t.ppf([0.025, 0.05, 0.25, 0.75, 0.95, 0.975], nu)
+        print(f"noise {level:g}x: median bound {rows.groupby('object').bound.first().median():.2f}"
+              f" mm; standardised error quantiles 2.5/5/25/75/95/97.5 % "
+              f"{np.round(q, 2).tolist()} (t: {np.round(t, 2).tolist()})")  # fmt: skip
+    print(f"SamplerSettings(scale={Z_95_HALF_NORMAL * k:.2f}, outward={a:.2f}, bend={c:.2f}, "
+          f"floor_mm={f:.2f}, dof={nu:.2f}, bend_arc_mm={ARC_MM:g})")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -21,6 +21,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+from chance_full_set import full_set_options
+from chance_sampler_fit import held_out_objects
 
 from cagepipe.errors import CaptureError
 from cagepipe.robustness.objects import object_set
@@ -40,10 +42,13 @@ MPEG7_DIR = Path("../shared/data/mpeg7")
 
 
 def perceived_cases(noise: float, captures: int, frames: int, mpeg7_dir: Path, seed: int = 0,
-                    sensor: str = "sr4000"):  # fmt: skip
-    """(object id, truth, perceived polygon, bound mm, fused sigma mm) of each usable capture."""
+                    sensor: str = "sr4000", held_out: bool = False):  # fmt: skip
+    """(object id, truth, perceived polygon, bound mm, fused sigma mm) of each usable capture
+    of the robustness objects (`held_out`: of `chance_sampler_fit.py`'s held-out objects)."""
     rng = np.random.default_rng(seed)
-    for obj in object_set(random_per_group=2, n_mpeg7=4, mpeg7_dir=mpeg7_dir):
+    objects = (held_out_objects(full_set_options(), 8, 16) if held_out else
+               object_set(random_per_group=2, n_mpeg7=4, mpeg7_dir=mpeg7_dir))  # fmt: skip
+    for obj in objects:
         for _ in range(captures):
             pose = np.array([300 + rng.uniform(-10, 10), rng.uniform(-10, 10),
                              rng.uniform(0, 2 * np.pi)])  # fmt: skip
@@ -73,20 +78,29 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=20)
     ap.add_argument("--mpeg7-dir", type=Path, default=MPEG7_DIR)
     ap.add_argument("--sensor", choices=("sr4000", "point"), default="sr4000")
+    ap.add_argument("--held-out", action="store_true",
+                    help="the 40 held-out objects the sampler is fitted on")  # fmt: skip
     ap.add_argument("--noise", type=float, nargs="+", default=[0.0, 1.0, 2.0])
     ap.add_argument("--scale", type=float, default=SamplerSettings.scale)
     ap.add_argument("--outward", type=float, default=SamplerSettings.outward)
     ap.add_argument("--length", type=float, default=SamplerSettings.length_mm)
     ap.add_argument("--bend", type=float, default=SamplerSettings.bend)
+    ap.add_argument("--floor", type=float, default=SamplerSettings.floor_mm)
+    ap.add_argument("--dof", type=float, default=SamplerSettings.dof)
     args = ap.parse_args()
     settings = SamplerSettings(scale=args.scale, outward=args.outward, length_mm=args.length,
-                               bend=args.bend)  # fmt: skip
+                               bend=args.bend, floor_mm=args.floor, dof=args.dof)  # fmt: skip
     print(f"sampler {settings}, K = {args.samples}, sensor {args.sensor}")
     for noise in args.noise:
         t0 = time.perf_counter()
         cover = {lv: [] for lv in LEVELS}
         for _, truth, seen, bound, sigma in perceived_cases(
-            noise, args.captures, args.frames, args.mpeg7_dir, sensor=args.sensor
+            noise,
+            args.captures,
+            args.frames,
+            args.mpeg7_dir,
+            sensor=args.sensor,
+            held_out=args.held_out,
         ):
             samples = sample_outlines(seen, args.samples, bound_mm=bound, pose_sigma_mm=sigma,
                                       settings=settings, seed=1)  # fmt: skip

@@ -1,28 +1,31 @@
 """Samples of the true outline a capture allows: a boundary perturbation model.
 
-Method (a Gaussian boundary perturbation model fitted to perception's error): the perceived
+Method (a heavy-tailed boundary perturbation model fitted to perception's error): the perceived
 outline is resampled every `spacing_mm` of arc length, and each sample point is displaced along
-the outline's outward normal by a draw of a periodic Gaussian process in arc length s,
+the outline's outward normal by a draw of a periodic random process in arc length s,
 
-    δ(s) = μ_out(s) + σ_n(s) z(s),   z ~ GP(0, exp(−c(Δs)² / (2 ℓ²))),
+    δ(s) = μ_out(s) + σ_n(s) t(s),   t(s) = F_ν⁻¹(Φ(z(s))),   z ~ GP(0, exp(−c(Δs)² / (2 ℓ²)))
 
-(c: the chord of arc Δs on a circle as long as the outline, ≈ Δs), then the whole outline is
-moved by a rigid pose error (dx, dy, dθ) about its centroid: N(0, σ_pose²) (perception's pose
-doubt) plus, for the arm's control error, the inverse of a hand error drawn uniformly in
-±(c_xy, c_xy, c_θ) (the hand's error relative to the object, taken about the outline's centroid
-rather than the hand's centre: the hand descends over the object, so the two differ by
-c_θ × their offset, under 0.4 mm for 2° and 10 mm). σ_n comes from a
-per-vertex covariance Σ_i (mm², (N, 2, 2)) when perception publishes one (σ_n² = n_iᵀ Σ_i n_i
-at the nearest vertex), otherwise from the error bound: the bound stands for the 95th
-percentile of the boundary error, so σ_n = `scale` · bound / 1.96 (a half-normal's 95th
-percentile is 1.96 σ). Perception misses thin parts (a spike thinner than a top-view cell or
-two leaves no trace), and it rounds convex corners, so the truth lies more often outside the
-perceived outline than inside: μ_out = (`outward` + `bend` · τ(s)) · σ_n shifts the draws
-outwards, τ being the outline's turning about s (rad; convex > 0; a top view rounds corners
-off and fills concavities in, so its truth lies outside at corners and inside in hollows). `scale`,
-`outward` and ℓ of the default were fitted on the robustness objects
-(benchmarks/outline_sample_coverage.py measures the coverage they give); the top view's own
-(TOP_VIEW_SAMPLER) were fitted to its errors on held-out objects
+(c: the chord of arc Δs on a circle as long as the outline, ≈ Δs). This is a Gaussian copula:
+t(s) has a Student t marginal with ν = `dof` degrees of freedom (Gaussian for ν = ∞) and the
+GP's correlation, so its rare large excursions are bumps of length ℓ, as local as a missed
+spike or a filled hollow. The whole outline is then moved by a rigid pose error (dx, dy, dθ)
+about its centroid: N(0, σ_pose²) (perception's pose doubt) plus, for the arm's control error,
+the inverse of a hand error drawn uniformly in ±(c_xy, c_xy, c_θ) (the hand's error relative to
+the object, taken about the outline's centroid rather than the hand's centre: the hand descends
+over the object, so the two differ by c_θ × their offset, under 0.4 mm for 2° and 10 mm).
+
+σ_n² is `floor_mm`² (a perfect capture keeps a cell of doubt) plus either a per-vertex
+covariance Σ_i's normal variance (mm², (N, 2, 2), when perception publishes one: n_iᵀ Σ_i n_i
+at the nearest vertex) or the error bound's: the bound stands for the 95th percentile of the
+boundary error, so (`scale` · bound / 1.96)², a half-normal's 95th percentile being 1.96 σ.
+Perception misses thin parts (a spike thinner than a top-view cell or two leaves no trace) and
+rounds convex corners, so the truth lies more often outside the perceived outline than inside:
+μ_out = (`outward` + `bend` · τ(s)) · σ_n shifts the draws, τ being the outline's turning about
+s (rad; convex > 0; a top view rounds corners off and fills concavities in, so its truth lies
+outside at corners and inside in hollows). `scale`, `outward` and ℓ of the default were fitted
+on the robustness objects (benchmarks/outline_sample_coverage.py measures the coverage they
+give); the top view's own (TOP_VIEW_SAMPLER) were fitted to its errors on held-out objects
 (benchmarks/outline_error_model.py); benchmarks/chance_sampler_fit.py scores settings by the
 chance planner's outcomes on held-out objects.
 
@@ -38,6 +41,8 @@ from functools import lru_cache
 import numpy as np
 import shapely
 from scipy.linalg import cholesky
+from scipy.stats import norm
+from scipy.stats import t as student_t
 
 from cagepipe.errors import PolygonError
 from cagepipe.geometry.polygon import Polygon
@@ -61,7 +66,11 @@ class SamplerSettings:
     spacing_mm : float
         Arc-length spacing of the sample points.
     floor_mm : float
-        Smallest σ_n (a perfect capture still has one top-view cell of doubt).
+        σ_n of a perfect capture (a top-view cell of doubt), added in quadrature to the
+        bound's or the covariance's.
+    dof : float
+        Degrees of freedom of the displacement's Student t marginal (inf: Gaussian); missed
+        spikes and filled hollows give perception's error heavy tails.
     bend : float
         Mean outward displacement per radian of the outline's turning over ±`bend_arc_mm` of
         arc (positive at convex corners, negative in concavities; clipped at ±1.5 rad), in
@@ -77,25 +86,30 @@ class SamplerSettings:
     floor_mm: float = 0.3
     bend: float = 0.0
     bend_arc_mm: float = 4.0
+    dof: float = np.inf
 
     def __post_init__(self) -> None:
         values = (self.scale, self.length_mm, self.spacing_mm, self.floor_mm, self.bend_arc_mm)
-        if not all(np.isfinite(v) and v > 0 for v in values) or not all(
-            np.isfinite([self.outward, self.bend])
+        if (
+            not all(np.isfinite(v) and v > 0 for v in values)
+            or not all(np.isfinite([self.outward, self.bend]))
+            or not self.dof > 0
         ):
             raise PolygonError(
-                f"outline sampler settings must be finite and > 0 (outward, bend finite), "
-                f"got {self}"
+                f"outline sampler settings must be finite and > 0 (outward, bend finite, "
+                f"dof > 0), got {self}"
             )
 
 
 TOP_VIEW_OUTLINE = "fallback"
 """quality.outline_method of a top-view outline (perception's fallback from the outline fit)."""
-TOP_VIEW_SAMPLER = SamplerSettings(scale=0.57, outward=-0.75, bend=1.06)
-"""The sampler fitted to the top view's boundary errors (benchmarks/outline_error_model.py: on
-40 held-out objects at SR4000 1×, e / bound = −0.218 + 0.308 τ with spread 0.290): the top
-view's outline lies a little outside the truth on straight edges (its edge level), rounds convex
-corners off and fills concavities in, and its error is a third of its bound."""
+TOP_VIEW_SAMPLER = SamplerSettings(scale=0.86, outward=-0.76, bend=1.26, floor_mm=0.49, dof=2.57)
+"""The sampler fitted to the top view's boundary errors (benchmarks/outline_error_model.py: the
+signed distance of the true boundary to the perceived one, on 40 held-out objects at SR4000 0×,
+1× and 2× together, by maximum likelihood: σ_n = √(0.49² + (0.44 b)²) mm for an error bound b,
+mean (−0.76 + 1.26 τ) σ_n, Student t tails with 2.57 dof): the top view's outline lies a little
+outside the truth on straight edges (its edge level), rounds convex corners off, fills
+concavities in and misses thin parts (the tails)."""
 
 
 def sampler_for(outline_method: str | None) -> SamplerSettings:
@@ -248,10 +262,12 @@ def sample_outlines(
             )
         sigma = np.full(len(points), cfg.scale * float(bound_mm) / Z_95_HALF_NORMAL)
         rests_on = f"error bound {float(bound_mm):.2f} mm"
-    sigma = np.maximum(sigma, cfg.floor_mm)
+    sigma = np.hypot(sigma, cfg.floor_mm)
     rng = np.random.default_rng(seed)
     spacing = polygon_perimeter(points) / len(points)
     z = _correlated(len(points), spacing, cfg.length_mm, int(n_samples), rng)
+    if np.isfinite(cfg.dof):  # a Gaussian copula: t marginals, the GP's correlation
+        z = student_t.ppf(norm.cdf(z), cfg.dof)
     bend = np.clip(turning_rad(points, max(1, round(cfg.bend_arc_mm / spacing))), -1.5, 1.5)
     shift = sigma * (cfg.outward + cfg.bend * bend[None, :] + z)
     centre = points.mean(axis=0)
@@ -290,8 +306,7 @@ def envelope_coverage(
     and (1 + α)/2 quantiles of its signed distances to the K samples' boundaries (positive
     outside a sample): as many samples pass outside p as inside it, within the level.
     """
-    ring = np.asarray(truth.geometry.exterior.coords)[:-1]
-    points, _ = _resample(ring, spacing_mm)
+    points, _ = _resample(np.asarray(truth.vertices_mm, dtype=np.float64), spacing_mm)
     pts = shapely.points(points)
     signed = np.empty((len(samples), len(points)))
     for k, outline in enumerate(samples.outlines):

@@ -7,6 +7,7 @@ import shapely
 from cagepipe.errors import PolygonError
 from cagepipe.geometry.polygon import Polygon
 from cagepipe.sensing.outline_samples import (
+    Z_95_HALF_NORMAL,
     SamplerSettings,
     envelope_coverage,
     sample_outlines,
@@ -100,3 +101,30 @@ def test_bend_moves_corners_out_and_hollows_in():
     assert mean_offset(60, 0) > 0.5  # convex corner: pushed out by about σ · τ
     assert mean_offset(20, 20) < -0.5  # the hollow: pulled in
     assert abs(mean_offset(40, 0)) < 0.25  # a straight edge stays where it is
+
+
+@pytest.mark.parametrize("dof", [2.5, 6.0])
+def test_heavy_tailed_draws_follow_the_student_t(dof):
+    from scipy.stats import t as student_t
+
+    circle = _circle(60.0, n=360)  # radius 60 mm: a normal shift is a radial one
+    heavy = SamplerSettings(scale=1.0, outward=0.0, floor_mm=0.01, dof=dof)
+    samples = sample_outlines(circle, 400, bound_mm=1.96, settings=heavy, seed=5)
+    radial = np.concatenate([np.hypot(*(np.asarray(o.exterior.coords) - [300, 0]).T) - 60.0
+                             for o in samples.outlines])  # fmt: skip
+    expected = student_t.ppf([0.9, 0.975, 0.995], dof)  # σ_n = 1 mm
+    assert np.allclose(np.quantile(radial, [0.9, 0.975, 0.995]), expected, rtol=0.12)
+    plain = SamplerSettings(scale=1.0, outward=0.0, floor_mm=0.01)
+    gaussian = sample_outlines(circle, 400, bound_mm=1.96, settings=plain, seed=5)
+    tail = np.concatenate([np.hypot(*(np.asarray(o.exterior.coords) - [300, 0]).T) - 60.0
+                           for o in gaussian.outlines])  # fmt: skip
+    assert np.quantile(tail, 0.995) < 0.85 * expected[2]
+
+
+def test_floor_adds_in_quadrature_and_dof_must_be_positive():
+    cfg = SamplerSettings(scale=1.0, outward=0.0, floor_mm=0.5)
+    exact = sample_outlines(_circle(20.0), 2, bound_mm=0.0, settings=cfg)
+    noisy = sample_outlines(_circle(20.0), 2, bound_mm=Z_95_HALF_NORMAL * 1.2, settings=cfg)
+    assert np.allclose(exact.sigma_mm, 0.5) and np.allclose(noisy.sigma_mm, 1.3)
+    with pytest.raises(PolygonError, match="dof"):
+        SamplerSettings(dof=0.0)
