@@ -4,16 +4,19 @@ Method (a heavy-tailed boundary perturbation model fitted to perception's error)
 outline is resampled every `spacing_mm` of arc length, and each sample point is displaced along
 the outline's outward normal by a draw of a periodic random process in arc length s,
 
-    δ(s) = μ_out(s) + σ_n(s) t(s),   t(s) = F_ν⁻¹(Φ(z(s))),   z ~ GP(0, exp(−c(Δs)² / (2 ℓ²)))
+    δ(s) = μ_out(s) + σ_n(s) w z(s),   z ~ GP(0, exp(−c(Δs)² / (2 ℓ²))),   w² = ν / χ²_ν,
 
-(c: the chord of arc Δs on a circle as long as the outline, ≈ Δs). This is a Gaussian copula:
-t(s) has a Student t marginal with ν = `dof` degrees of freedom (Gaussian for ν = ∞) and the
-GP's correlation, so its rare large excursions are bumps of length ℓ, as local as a missed
-spike or a filled hollow. The whole outline is then moved by a rigid pose error (dx, dy, dθ)
-about its centroid: N(0, σ_pose²) (perception's pose doubt) plus, for the arm's control error,
-the inverse of a hand error drawn uniformly in ±(c_xy, c_xy, c_θ) (the hand's error relative to
-the object, taken about the outline's centroid rather than the hand's centre: the hand descends
-over the object, so the two differ by c_θ × their offset, under 0.4 mm for 2° and 10 mm).
+(c: the chord of arc Δs on a circle as long as the outline, ≈ Δs). w is drawn once per sample: a
+Student t process, whose marginal at every s is Student t with ν = `dof` degrees of freedom
+(Gaussian for ν = ∞). Perception's error is heavy-tailed across objects, not along one outline:
+most outlines are close everywhere, a few (spiky shapes whose thin parts it missed) are far off
+along much of their length; a per-sample scale says the same (the per-object spread of the
+standardised error ranges 0.5–3.5 on benchmarks/outline_error_model.py's objects). The whole
+outline is then moved by a rigid pose error (dx, dy, dθ) about its centroid: N(0, σ_pose²)
+(perception's pose doubt) plus, for the arm's control error, the inverse of a hand error drawn
+uniformly in ±(c_xy, c_xy, c_θ) (the hand's error relative to the object, taken about the
+outline's centroid rather than the hand's centre: the hand descends over the object, so the two
+differ by c_θ × their offset, under 0.4 mm for 2° and 10 mm).
 
 σ_n² is `floor_mm`² (a perfect capture keeps a cell of doubt) plus either a per-vertex
 covariance Σ_i's normal variance (mm², (N, 2, 2), when perception publishes one: n_iᵀ Σ_i n_i
@@ -41,8 +44,6 @@ from functools import lru_cache
 import numpy as np
 import shapely
 from scipy.linalg import cholesky
-from scipy.stats import norm
-from scipy.stats import t as student_t
 
 from cagepipe.errors import PolygonError
 from cagepipe.geometry.polygon import Polygon
@@ -266,8 +267,8 @@ def sample_outlines(
     rng = np.random.default_rng(seed)
     spacing = polygon_perimeter(points) / len(points)
     z = _correlated(len(points), spacing, cfg.length_mm, int(n_samples), rng)
-    if np.isfinite(cfg.dof):  # a Gaussian copula: t marginals, the GP's correlation
-        z = student_t.ppf(norm.cdf(z), cfg.dof)
+    if np.isfinite(cfg.dof):  # one scale per sample: a Student t process
+        z *= np.sqrt(cfg.dof / rng.chisquare(cfg.dof, size=(len(z), 1)))
     bend = np.clip(turning_rad(points, max(1, round(cfg.bend_arc_mm / spacing))), -1.5, 1.5)
     shift = sigma * (cfg.outward + cfg.bend * bend[None, :] + z)
     centre = points.mean(axis=0)
