@@ -121,6 +121,22 @@ def test_heavy_tailed_draws_follow_the_student_t(dof):
     assert np.quantile(tail, 0.995) < 0.85 * expected[2]
 
 
+def test_heavy_tails_scale_whole_outlines_not_single_bumps():
+    """Most heavy-tailed samples stay as close as a Gaussian's, a few are far off all along."""
+    circle = _circle(60.0, n=360)
+
+    def spread_per_sample(dof: float) -> np.ndarray:
+        cfg = SamplerSettings(scale=1.0, outward=0.0, floor_mm=0.01, dof=dof)
+        samples = sample_outlines(circle, 200, bound_mm=1.96, settings=cfg, seed=9)
+        return np.array([np.std(np.hypot(*(np.asarray(o.exterior.coords) - [300, 0]).T))
+                         for o in samples.outlines])  # fmt: skip
+
+    heavy, gaussian = spread_per_sample(2.5), spread_per_sample(np.inf)
+    assert np.quantile(heavy, 0.9) / np.quantile(heavy, 0.1) > 3.0
+    assert np.quantile(gaussian, 0.9) / np.quantile(gaussian, 0.1) < 2.0
+    assert np.median(heavy) < 1.2 * np.median(gaussian)
+
+
 def test_floor_adds_in_quadrature_and_dof_must_be_positive():
     cfg = SamplerSettings(scale=1.0, outward=0.0, floor_mm=0.5)
     exact = sample_outlines(_circle(20.0), 2, bound_mm=0.0, settings=cfg)
