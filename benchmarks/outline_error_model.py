@@ -10,16 +10,17 @@ from the perceived side, a missed spike would not show.) It fits the
 sampler's model of the error by maximum likelihood over all levels at once
 (`scipy.optimize.minimize`):
 
-    e = σ (a + c · clip(τ, ±1.5) + ε),  σ = √(f² + (k · b)²),  ε ~ Student t with ν dof,
+    e = σ (a + c · clip(τ, ±1.5) + ε),  σ = max(f, k · b),  ε ~ Student t with ν dof,
 
-and prints the `SamplerSettings` that reproduce it: floor_mm = f, scale = 1.96 k, outward = a,
-bend = c, dof = ν. A spread that grows in quadrature with the bound fits the three levels at
-once (a capture without noise still has a cell of doubt); the t's tails are the missed spikes
-and filled hollows. Points along one outline are correlated, so the likelihood is a
-pseudo-likelihood; its estimates are consistent, their standard errors are not printed. The
-objects are the held-out ones of `chance_sampler_fit.py` (seed 1008, none of
-`robustness_full`'s), one capture each, perceived as `robustness_full` perceives (the top
-view). `--out` keeps the points (parquet), `--table` refits from them.
+and prints the `SamplerSettings` that reproduce it: scale = 1.96 k, outward = a, bend = c, dof =
+ν; the floor f is the sampler's default (`SamplerSettings.floor_mm`), below k · b at every bound
+measured (≥ 1.5 mm). The t's tails are the missed spikes and filled hollows. The chance planner
+does not use this fit (`TOP_VIEW_SAMPLER` is the earlier 1× fit from the perceived side): its
+tails make it refuse simple shapes that it picks. Points along one outline are correlated, so
+the likelihood is a pseudo-likelihood; its estimates are consistent, their standard errors are
+not printed. The objects are the held-out ones of `chance_sampler_fit.py` (seed 1008, none of
+`robustness_full`'s), one capture each, perceived as `robustness_full` perceives (the top view).
+`--out` keeps the points (parquet), `--table` refits from them.
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/outline_error_model.py [--processes 2]
         [--random 8] [--mpeg7 16] [--levels 0 1 2] [--out F | --table F]
@@ -41,11 +42,17 @@ from scipy.stats import t as student_t
 
 from cagepipe.robustness.conditions import Condition
 from cagepipe.robustness.trials import capture_draw, see
-from cagepipe.sensing.outline_samples import Z_95_HALF_NORMAL, _resample, turning_rad
+from cagepipe.sensing.outline_samples import (
+    Z_95_HALF_NORMAL,
+    SamplerSettings,
+    _resample,
+    turning_rad,
+)
 
 SPACING_MM = 2.0
 ARC_MM = 4.0
 CLIP_RAD = 1.5
+FLOOR_MM = SamplerSettings.floor_mm
 
 
 def errors(obj, options, level: float) -> pd.DataFrame | None:
@@ -102,19 +109,20 @@ def fit(table: pd.DataFrame) -> None:
     tau = np.clip(table.turn.to_numpy(), -CLIP_RAD, CLIP_RAD)
 
     def spread(p):
-        return np.sqrt(np.exp(2 * p[0]) + (np.exp(p[1]) * b) ** 2)
+        return np.maximum(FLOOR_MM, np.exp(p[0]) * b)
 
     def nll(p):
         sigma = spread(p)
-        return -np.sum(student_t.logpdf(e / sigma - p[2] - p[3] * tau, np.exp(p[4]))
+        return -np.sum(student_t.logpdf(e / sigma - p[1] - p[2] * tau, np.exp(p[3]))
                        - np.log(sigma))  # fmt: skip
 
-    best = minimize(nll, [np.log(0.5), np.log(0.3), 0.0, 0.0, np.log(4.0)], method="Nelder-Mead",
+    best = minimize(nll, [np.log(0.3), 0.0, 0.0, np.log(4.0)], method="Nelder-Mead",
                     options={"maxiter": 4000, "xatol": 1e-4, "fatol": 1e-3})  # fmt: skip
-    f, k, a, c, nu = np.exp(best.x[0]), np.exp(best.x[1]), best.x[2], best.x[3], np.exp(best.x[4])
+    k, a, c, nu = np.exp(best.x[0]), best.x[1], best.x[2], np.exp(best.x[3])
     u = e / spread(best.x) - a - c * tau
-    print(f"{table.object.nunique()} objects, {len(table)} points; σ = √({f:.3f}² + ({k:.3f} b)²) "
-          f"mm, mean {a:+.3f} {c:+.3f} τ (σ), t dof {nu:.2f}")  # fmt: skip
+    print(f"{table.object.nunique()} objects, {len(table)} points; "
+          f"σ = max({FLOOR_MM:g}, {k:.3f} b) mm, mean {a:+.3f} {c:+.3f} τ (σ), "
+          f"t dof {nu:.2f}")  # fmt: skip
     for level, rows in table.assign(u=u).groupby("level"):
         q = np.quantile(rows.u, [0.025, 0.05, 0.25, 0.75, 0.95, 0.975])
         t = student_t.ppf([0.025, 0.05, 0.25, 0.75, 0.95, 0.975], nu)
@@ -122,7 +130,7 @@ def fit(table: pd.DataFrame) -> None:
               f" mm; standardised error quantiles 2.5/5/25/75/95/97.5 % "
               f"{np.round(q, 2).tolist()} (t: {np.round(t, 2).tolist()})")  # fmt: skip
     print(f"SamplerSettings(scale={Z_95_HALF_NORMAL * k:.2f}, outward={a:.2f}, bend={c:.2f}, "
-          f"floor_mm={f:.2f}, dof={nu:.2f}, bend_arc_mm={ARC_MM:g})")  # fmt: skip
+          f"dof={nu:.2f}, bend_arc_mm={ARC_MM:g})")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -18,10 +18,11 @@ uniformly in ±(c_xy, c_xy, c_θ) (the hand's error relative to the object, take
 outline's centroid rather than the hand's centre: the hand descends over the object, so the two
 differ by c_θ × their offset, under 0.4 mm for 2° and 10 mm).
 
-σ_n² is `floor_mm`² (a perfect capture keeps a cell of doubt) plus either a per-vertex
-covariance Σ_i's normal variance (mm², (N, 2, 2), when perception publishes one: n_iᵀ Σ_i n_i
-at the nearest vertex) or the error bound's: the bound stands for the 95th percentile of the
-boundary error, so (`scale` · bound / 1.96)², a half-normal's 95th percentile being 1.96 σ.
+σ_n comes from a per-vertex covariance Σ_i (mm², (N, 2, 2)) when perception publishes one
+(σ_n² = n_iᵀ Σ_i n_i at the nearest vertex), otherwise from the error bound: the bound stands
+for the 95th percentile of the boundary error, so σ_n = `scale` · bound / 1.96 (a half-normal's
+95th percentile is 1.96 σ); it is never below `floor_mm` (a perfect capture keeps a cell of
+doubt).
 Perception misses thin parts (a spike thinner than a top-view cell or two leaves no trace) and
 rounds convex corners, so the truth lies more often outside the perceived outline than inside:
 μ_out = (`outward` + `bend` · τ(s)) · σ_n shifts the draws, τ being the outline's turning about
@@ -67,11 +68,10 @@ class SamplerSettings:
     spacing_mm : float
         Arc-length spacing of the sample points.
     floor_mm : float
-        σ_n of a perfect capture (a top-view cell of doubt), added in quadrature to the
-        bound's or the covariance's.
+        Smallest σ_n (a perfect capture still has one top-view cell of doubt).
     dof : float
-        Degrees of freedom of the displacement's Student t marginal (inf: Gaussian); missed
-        spikes and filled hollows give perception's error heavy tails.
+        Degrees of freedom of the Student t process (one scale per sample, t marginals;
+        inf: Gaussian): perception's error is heavy-tailed across objects.
     bend : float
         Mean outward displacement per radian of the outline's turning over ±`bend_arc_mm` of
         arc (positive at convex corners, negative in concavities; clipped at ±1.5 rad), in
@@ -104,13 +104,14 @@ class SamplerSettings:
 
 TOP_VIEW_OUTLINE = "fallback"
 """quality.outline_method of a top-view outline (perception's fallback from the outline fit)."""
-TOP_VIEW_SAMPLER = SamplerSettings(scale=0.86, outward=-0.76, bend=1.26, floor_mm=0.49, dof=2.57)
-"""The sampler fitted to the top view's boundary errors (benchmarks/outline_error_model.py: the
-signed distance of the true boundary to the perceived one, on 40 held-out objects at SR4000 0×,
-1× and 2× together, by maximum likelihood: σ_n = √(0.49² + (0.44 b)²) mm for an error bound b,
-mean (−0.76 + 1.26 τ) σ_n, Student t tails with 2.57 dof): the top view's outline lies a little
-outside the truth on straight edges (its edge level), rounds convex corners off, fills
-concavities in and misses thin parts (the tails)."""
+TOP_VIEW_SAMPLER = SamplerSettings(scale=0.57, outward=-0.75, bend=1.06)
+"""The sampler the chance planner uses for the top view, fitted to its boundary errors at SR4000
+1× (benchmarks/outline_error_model.py's first fit, from the perceived side: on 40 held-out
+objects, e / bound = −0.218 + 0.308 τ with spread 0.290): the top view's outline lies a little
+outside the truth on straight edges (its edge level), rounds convex corners off and fills
+concavities in. It under-covers the truth's tails (spiky shapes whose thin parts the top view
+missed); the heavy-tailed fit that covers them (outline_error_model.py today, `dof`) makes the
+planner refuse simple shapes it picks (docs/plan.md, Chance plans)."""
 
 
 def sampler_for(outline_method: str | None) -> SamplerSettings:
@@ -263,7 +264,7 @@ def sample_outlines(
             )
         sigma = np.full(len(points), cfg.scale * float(bound_mm) / Z_95_HALF_NORMAL)
         rests_on = f"error bound {float(bound_mm):.2f} mm"
-    sigma = np.hypot(sigma, cfg.floor_mm)
+    sigma = np.maximum(sigma, cfg.floor_mm)
     rng = np.random.default_rng(seed)
     spacing = polygon_perimeter(points) / len(points)
     z = _correlated(len(points), spacing, cfg.length_mm, int(n_samples), rng)

@@ -137,10 +137,10 @@ def test_heavy_tails_scale_whole_outlines_not_single_bumps():
     assert np.median(heavy) < 1.2 * np.median(gaussian)
 
 
-def test_floor_adds_in_quadrature_and_dof_must_be_positive():
+def test_floor_is_the_smallest_spread_and_dof_must_be_positive():
     cfg = SamplerSettings(scale=1.0, outward=0.0, floor_mm=0.5)
     exact = sample_outlines(_circle(20.0), 2, bound_mm=0.0, settings=cfg)
     noisy = sample_outlines(_circle(20.0), 2, bound_mm=Z_95_HALF_NORMAL * 1.2, settings=cfg)
-    assert np.allclose(exact.sigma_mm, 0.5) and np.allclose(noisy.sigma_mm, 1.3)
+    assert np.allclose(exact.sigma_mm, 0.5) and np.allclose(noisy.sigma_mm, 1.2)
     with pytest.raises(PolygonError, match="dof"):
         SamplerSettings(dof=0.0)
