@@ -9,10 +9,11 @@ caging_chance in `snakemake robustness_full` (2 h 15 min), without the other met
 other conditions (about 20 min on 2 cores), so a change of the chance planner can be measured
 on the headline conditions before the full run. Prints, per condition, acceptance, success
 given accepted, the unsafe share (accepted, then failed), unconditional success, the failure
-causes and the median plan CPU time; `--out` writes the rows as CSV.
+causes and the median plan CPU time; `--out` writes the rows as CSV, `--sampler` plans with other
+outline sampler settings (for the top view's outlines).
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/chance_full_set.py [--processes 2] [--out F]
-        [--only ID ...]
+        [--only ID ...] [--sampler scale=0.94 outward=-0.71 bend=1.22 dof=2.79]
 """
 
 from __future__ import annotations
@@ -100,7 +101,16 @@ def main() -> None:
     ap.add_argument("--mpeg7-dir", type=Path, default=MPEG7)
     ap.add_argument("--out", type=Path, default=None, help="the rows as CSV")
     ap.add_argument("--only", nargs="+", default=None, metavar="ID", help="these objects only")
+    ap.add_argument(
+        "--sampler",
+        nargs="+",
+        default=None,
+        metavar="FIELD=VALUE",
+        help="outline sampler settings instead of the experiment's (SamplerSettings)",
+    )
     args = ap.parse_args()
+    fields = (kv.split("=", 1) for kv in args.sampler or [])
+    sampler = SamplerSettings(**{k: float(v) for k, v in fields}) if args.sampler else None
     o = full_set_options()
     objects = robustness.object_set(
         demo=o.demo_objects, random_per_group=o.random_per_group, random_seed=o.random_seed,
@@ -109,7 +119,8 @@ def main() -> None:
     if args.only:
         objects = [obj for obj in objects if obj.id in args.only]
     with Pool(args.processes) as pool:
-        rows = [r for rs in pool.imap_unordered(partial(trials, options=o), objects) for r in rs]
+        run = partial(trials, options=o, sampler=sampler)
+        rows = [r for rs in pool.imap_unordered(run, objects) for r in rs]
     table = pd.DataFrame(rows).sort_values(["condition", "object"])
     if args.out:
         table.to_csv(args.out, index=False)
