@@ -1,28 +1,26 @@
 """Samples of the true outline a capture allows: a boundary perturbation model.
 
-Method (a heavy-tailed boundary perturbation model fitted to perception's error): the perceived
-outline is resampled every `spacing_mm` of arc length, and each sample point is displaced along
-the outline's outward normal by a draw of a periodic random process in arc length s,
+Method (a boundary perturbation model fitted to perception's error): the perceived outline is
+resampled every `spacing_mm` of arc length, and each sample point is displaced along the
+outline's outward normal by a draw of a periodic random process in arc length s,
 
     δ(s) = μ_out(s) + σ_n(s) w z(s),   z ~ GP(0, exp(−c(Δs)² / (2 ℓ²))),   w² = ν / χ²_ν,
 
-(c: the chord of arc Δs on a circle as long as the outline, ≈ Δs). w is drawn once per sample: a
-Student t process, whose marginal at every s is Student t with ν = `dof` degrees of freedom
-(Gaussian for ν = ∞). Perception's error is heavy-tailed across objects, not along one outline:
-most outlines are close everywhere, a few (spiky shapes whose thin parts it missed) are far off
-along much of their length; a per-sample scale says the same (the per-object spread of the
-standardised error ranges 0.5–3.5 on benchmarks/outline_error_model.py's objects). The whole
-outline is then moved by a rigid pose error (dx, dy, dθ) about its centroid: N(0, σ_pose²)
+(c: the chord of arc Δs on a circle as long as the outline, ≈ Δs). w = 1 by default (a Gaussian
+process); with `dof` = ν finite it is drawn once per sample, a Student t process whose marginal
+at every s is Student t. Perception's error is heavy-tailed across objects rather than along one
+outline (spiky shapes whose thin parts the top view missed are off along much of their length),
+which a per-sample scale expresses; the chance planner does not use it (TOP_VIEW_SAMPLER). The
+whole outline is then moved by a rigid pose error (dx, dy, dθ) about its centroid: N(0, σ_pose²)
 (perception's pose doubt) plus, for the arm's control error, the inverse of a hand error drawn
 uniformly in ±(c_xy, c_xy, c_θ) (the hand's error relative to the object, taken about the
 outline's centroid rather than the hand's centre: the hand descends over the object, so the two
 differ by c_θ × their offset, under 0.4 mm for 2° and 10 mm).
 
-σ_n comes from a per-vertex covariance Σ_i (mm², (N, 2, 2)) when perception publishes one
-(σ_n² = n_iᵀ Σ_i n_i at the nearest vertex), otherwise from the error bound: the bound stands
-for the 95th percentile of the boundary error, so σ_n = `scale` · bound / 1.96 (a half-normal's
-95th percentile is 1.96 σ); it is never below `floor_mm` (a perfect capture keeps a cell of
-doubt).
+σ_n comes from a per-vertex covariance Σ_i (mm², (N, 2, 2)) when perception publishes one (σ_n²
+= n_iᵀ Σ_i n_i at the nearest vertex), otherwise from the error bound: the bound stands for the
+95th percentile of the boundary error, so σ_n = `scale` · bound / 1.96 (a half-normal's 95th
+percentile is 1.96 σ); it is never below `floor_mm` (a perfect capture keeps a cell of doubt).
 Perception misses thin parts (a spike thinner than a top-view cell or two leaves no trace) and
 rounds convex corners, so the truth lies more often outside the perceived outline than inside:
 μ_out = (`outward` + `bend` · τ(s)) · σ_n shifts the draws, τ being the outline's turning about
