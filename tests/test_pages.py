@@ -185,6 +185,17 @@ def test_the_full_outline_fit_page_compares_with_the_full_top_view_run(
     assert "| shape 1×, physics | caging_optimal | 30 % | 60 % |" in page
 
 
+def test_the_full_outline_fit_page_names_the_run_it_lacks(results: Path, tmp_path: Path) -> None:
+    folder = results / "robustness_full_refined"
+    _claims(folder / "claims.csv", "not reproduced", sample=False)
+    _rates(folder / "rates.csv", accepted=0.6)
+    _paired_and_calibration(folder)
+    write_pages(results, tmp_path, STAMP)
+    page = (tmp_path / "robustness_full_refined.md").read_text()
+    assert "robustness_full/rates.csv is absent (run `snakemake robustness_full` first)" in page
+    assert "| shape 1×, physics | caging_optimal | 90 %" not in page  # not the default run's
+
+
 def test_a_partial_robustness_run_is_named_on_its_page(results: Path, tmp_path: Path) -> None:
     objects = robustness.object_set(demo=("box", "triangle"), random_per_group=6, n_mpeg7=0)
     assert len(objects) == 20  # the rates name 15 objects

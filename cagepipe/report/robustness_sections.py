@@ -126,7 +126,8 @@ def perception_comparison_section(
     that perceive (shape, combined): accepted and success % of `methods` in `baseline`'s
     `rates.csv` (the top view's outline) and in `refined`'s (the outline fit)."""
     if not baseline.is_file():
-        return [f"No comparison: {baseline} is absent (run the default target)."]
+        target = baseline.parent.name
+        return [f"No comparison: {baseline} is absent (run `snakemake {target}` first)."]
     keys = ["method", "condition", "level"]
     runs = []
     for path in (baseline, refined):
