@@ -104,7 +104,7 @@ TOP_VIEW_OUTLINE = "fallback"
 """quality.outline_method of a top-view outline (perception's fallback from the outline fit)."""
 TOP_VIEW_SAMPLER = SamplerSettings(scale=0.57, outward=-0.75, bend=1.06)
 """The sampler the chance planner uses for the top view, fitted to its boundary errors at SR4000
-1× (benchmarks/outline_error_model.py's first fit, from the perceived side: on 40 held-out
+1× (benchmarks/outline_error_model.py as of commit 819138e, from the perceived side: on 40 held-out
 objects, e / bound = −0.218 + 0.308 τ with spread 0.290): the top view's outline lies a little
 outside the truth on straight edges (its edge level), rounds convex corners off and fills
 concavities in. It under-covers the truth's tails (spiky shapes whose thin parts the top view
