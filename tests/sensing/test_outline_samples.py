@@ -19,6 +19,11 @@ def _circle(radius_mm: float, n: int = 180) -> Polygon:
     return Polygon(np.c_[300 + radius_mm * np.cos(a), radius_mm * np.sin(a)])
 
 
+def _radii(outline) -> np.ndarray:
+    """Distances (mm) of an outline sample's vertices from the test circles' centre (300, 0)."""
+    return np.hypot(*(np.asarray(outline.exterior.coords) - [300, 0]).T)
+
+
 def _noisy(polygon: Polygon, sigma_mm: float, seed: int) -> Polygon:
     """A 'true' outline: the polygon's boundary displaced along its normals by correlated
     Gaussian noise of standard deviation sigma (the model the sampler assumes)."""
@@ -55,7 +60,7 @@ def test_per_vertex_covariance_sets_the_spread_where_it_is():
     first = samples.sigma_mm[: len(samples.sigma_mm) // 2 - 2]
     second = samples.sigma_mm[len(samples.sigma_mm) // 2 + 2 :]
     assert np.allclose(first, 2.0, atol=0.05) and np.all(second < 0.05)
-    radii = [np.hypot(*(np.asarray(o.exterior.coords) - [300, 0]).T) for o in samples.outlines]
+    radii = [_radii(o) for o in samples.outlines]
     assert np.std(np.concatenate(radii)) > 0.5
 
 
@@ -110,14 +115,12 @@ def test_heavy_tailed_draws_follow_the_student_t(dof):
     circle = _circle(60.0, n=360)  # radius 60 mm: a normal shift is a radial one
     heavy = SamplerSettings(scale=1.0, outward=0.0, floor_mm=0.01, dof=dof)
     samples = sample_outlines(circle, 400, bound_mm=1.96, settings=heavy, seed=5)
-    radial = np.concatenate([np.hypot(*(np.asarray(o.exterior.coords) - [300, 0]).T) - 60.0
-                             for o in samples.outlines])  # fmt: skip
+    radial = np.concatenate([_radii(o) for o in samples.outlines]) - 60.0
     expected = student_t.ppf([0.9, 0.975, 0.995], dof)  # σ_n = 1 mm
     assert np.allclose(np.quantile(radial, [0.9, 0.975, 0.995]), expected, rtol=0.12)
     plain = SamplerSettings(scale=1.0, outward=0.0, floor_mm=0.01)
     gaussian = sample_outlines(circle, 400, bound_mm=1.96, settings=plain, seed=5)
-    tail = np.concatenate([np.hypot(*(np.asarray(o.exterior.coords) - [300, 0]).T) - 60.0
-                           for o in gaussian.outlines])  # fmt: skip
+    tail = np.concatenate([_radii(o) for o in gaussian.outlines]) - 60.0
     assert np.quantile(tail, 0.995) < 0.85 * expected[2]
 
 
@@ -128,8 +131,7 @@ def test_heavy_tails_scale_whole_outlines_not_single_bumps():
     def spread_per_sample(dof: float) -> np.ndarray:
         cfg = SamplerSettings(scale=1.0, outward=0.0, floor_mm=0.01, dof=dof)
         samples = sample_outlines(circle, 200, bound_mm=1.96, settings=cfg, seed=9)
-        return np.array([np.std(np.hypot(*(np.asarray(o.exterior.coords) - [300, 0]).T))
-                         for o in samples.outlines])  # fmt: skip
+        return np.array([np.std(_radii(o)) for o in samples.outlines])
 
     heavy, gaussian = spread_per_sample(2.5), spread_per_sample(np.inf)
     assert np.quantile(heavy, 0.9) / np.quantile(heavy, 0.1) > 3.0
