@@ -6,7 +6,8 @@ shapes (random sets a, b, c at the study's seeds, and any shape-set files given 
 n_b = 25, supersample 3). For `--shapes-per-set` shapes of a seeded draw of each set, the
 plain caging test runs with every formation; `--sample` of the caged verdicts (seeded) are
 certified as the study does (`certify_verdict`: the largest region seeded at its optimal
-configuration, the study's schedule `PROOF_ONLY`) to the tolerance `--delta-mm`, on one core.
+configuration, the study's schedule `PROOF_ONLY`) to the tolerance `--delta-mm`, on one core,
+by the box certifier or (`--method slabs`) the θ-slab one.
 Prints how long the plain tests took, then the median / p90 / max certification time (CPU
 of `certify_verdict`, which is what the wall time is on an idle core; and the certifier's own
 wall time) and the share of each answer; the slowest verdicts are listed.
@@ -16,6 +17,7 @@ against a file saved by another version of the code (a speed-up must not change 
 1 naming every verdict that differs.
 
     .venv/bin/python benchmarks/certify_study_speed.py [--sample 200] [--delta-mm 0.05]
+        [--method boxes|slabs]
         [--shapes results/shapes/mpeg7.parquet] [--save FILE | --compare FILE]
 """
 
@@ -32,6 +34,7 @@ import time
 import numpy as np
 
 from cagepipe.caging.certify import certify_verdict
+from cagepipe.caging.certify.answers import METHODS
 from cagepipe.caging.cspace import Grid, offline_map
 from cagepipe.caging.regions import cage_test
 from cagepipe.geometry.formation import basic_design_grid, rectangle
@@ -64,6 +67,12 @@ def main() -> None:
     parser.add_argument("--shapes-per-set", type=int, default=40)
     parser.add_argument("--shapes", nargs="*", default=[], help="further shape-set files")
     parser.add_argument("--delta-mm", type=float, default=0.05)
+    parser.add_argument(
+        "--method",
+        choices=METHODS,
+        default="boxes",
+        help="boxes (rounds.certify) or slabs (the θ-slab certifier)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--slowest", type=int, default=10)
     parser.add_argument("--verbose", action="store_true", help="print every verdict's answer")
@@ -73,7 +82,7 @@ def main() -> None:
     args = parser.parse_args()
     os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core
     grid = Grid()
-    refinement = dataclasses.replace(PROOF_ONLY, delta_mm=args.delta_mm)
+    refinement = dataclasses.replace(PROOF_ONLY, delta_mm=args.delta_mm, method=args.method)
 
     w0 = time.perf_counter()
     shape_sets = [random_set(g, STUDY_RANDOM_SHAPES, seed=s) for g, s in STUDY_SEEDS.items()]
@@ -87,7 +96,7 @@ def main() -> None:
     print(
         f"{len(caged)} plain-rule cages in {len(shape_sets)} sets × {args.shapes_per_set} shapes "
         f"× {len(maps)} formations ({time.perf_counter() - w0:.0f} s); certifying {len(pick)} "
-        f"with δ = {args.delta_mm:g} mm"
+        f"with δ = {args.delta_mm:g} mm ({args.method})"
     )
     first = caged[pick[0]]  # compile the numba kernels
     certify_verdict(first[0].polygon, first[2], first[3], refinement=refinement)

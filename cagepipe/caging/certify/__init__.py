@@ -33,7 +33,8 @@ section ``certify``), `field` (the distance lattice, exact workspace gaps), `blo
 (where a block of boxes is stored), `kernels` and `sweep_kernels` (numba, over one structured
 argument each), `partition` (levels and box statuses), `sweep` (the search kept from round
 to round), `exact_escape` (exact paths through a chain of boxes), `rounds` (`certify`) and
-`certified_margins`.
+`certified_margins`; `slabs` (`certify_slabs`) decides on exact θ-slabs instead of boxes
+(δ-complete: cage, escape or marginal, never undecided).
 """
 
 from cagepipe.caging.certify.answers import (
@@ -51,6 +52,7 @@ from cagepipe.caging.certify.certified_margins import Margins, best_configuratio
 from cagepipe.caging.certify.field import free_in_box, workspace_gap_mm
 from cagepipe.caging.certify.levels import FREE, UNCERTAIN, WALL, Level
 from cagepipe.caging.certify.rounds import certify, certify_verdict
+from cagepipe.caging.certify.slabs import SlabCertificate, certify_slabs
 
 __all__ = [
     "CAGE",
@@ -67,8 +69,10 @@ __all__ = [
     "Margins",
     "Refinement",
     "Region",
+    "SlabCertificate",
     "best_configuration",
     "certify",
+    "certify_slabs",
     "certify_verdict",
     "free_in_box",
     "margins",

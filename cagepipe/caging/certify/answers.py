@@ -28,6 +28,12 @@ UNDECIDED = "undecided"
 # cage, an exact escape or that proof, and c = 2 keeps the floor at ρ ≤ δ/2.
 MARGINAL_FACTOR = 2.0
 
+METHODS = ("boxes", "slabs")
+"""The certifier's methods (`Refinement.method`)."""
+
+SLAB_DELTA_MM = 0.05
+"""The slab method's tolerance when `Refinement.delta_mm` is None (mm)."""
+
 
 class CertifyError(CagepipeError, ValueError):
     """A certification request is invalid (bad schedule, colliding start configuration)."""
@@ -66,6 +72,10 @@ class Refinement:
         UNDECIDED when the floors are reached. Either way the box budgets and `max_rounds`
         may still stop a search early: UNDECIDED (with δ, MARGINAL when an exact path for
         fingers thinner by c·δ runs through one of the last leaks).
+    method : str
+        "boxes": this schedule's grids (`rounds.certify`); "slabs": the θ-slab decision
+        (`slabs.certify_slabs`, to `delta_mm`, `SLAB_DELTA_MM` when None): cage, escape or
+        marginal, never undecided, without the proven region (no margins).
     """
 
     start_level: int = 0
@@ -78,8 +88,11 @@ class Refinement:
     max_rounds: int = 16
     escape_chains: int = 64
     delta_mm: float | None = None
+    method: str = "boxes"
 
     def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise CertifyError(f"certify method must be one of {METHODS}, got {self.method!r}")
         if int(self.start_level) != self.start_level or self.start_level < 0:
             raise CertifyError(f"start_level must be an integer >= 0, got {self.start_level}")
         for name in ("floor_cell_mm", "floor_dtheta_deg"):

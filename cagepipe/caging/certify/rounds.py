@@ -33,6 +33,7 @@ from cagepipe.caging.certify.answers import (
     ESCAPE,
     MARGINAL,
     MARGINAL_FACTOR,
+    SLAB_DELTA_MM,
     UNDECIDED,
     Certificate,
     CertifyError,
@@ -43,6 +44,7 @@ from cagepipe.caging.certify.exact_escape import exact_escape, thin_escape
 from cagepipe.caging.certify.field import box_gaps, geometry
 from cagepipe.caging.certify.levels import FREE, UNCERTAIN
 from cagepipe.caging.certify.partition import CAPPED, EXHAUSTED, REACHED_FAR, Partition, Search
+from cagepipe.caging.certify.slabs import certify_slabs
 from cagepipe.caging.certify.sweep import Sweep
 from cagepipe.caging.cspace import Grid
 from cagepipe.caging.escape import clearance, confirm_path
@@ -274,7 +276,8 @@ def certify_verdict(
 ) -> dict:
     """The fields `cagepipe cage --certify` adds to a caging verdict: the largest region of
     `result`, seeded at its optimal configuration, certified (Certificate.to_json); "proof"
-    is null when the coarse test found no region with a collision-free configuration."""
+    is null when the coarse test found no region with a collision-free configuration. With
+    `refinement.method` "slabs" the θ-slab certifier decides it (no region volume)."""
     from cagepipe.caging.clearance import optimal_configuration
 
     empty = {
@@ -290,4 +293,7 @@ def certify_verdict(
     if seed.exact_clearance_mm <= 0:
         return empty
     q = np.array([seed.x_mm, seed.y_mm, seed.theta_rad])
+    if refinement is not None and refinement.method == "slabs":
+        delta = SLAB_DELTA_MM if refinement.delta_mm is None else refinement.delta_mm
+        return {**empty, **certify_slabs(polygon, formation, q, delta_mm=delta).to_json()}
     return certify(polygon, formation, q, grid=result.grid, refinement=refinement).to_json()
