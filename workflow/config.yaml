@@ -35,6 +35,8 @@ study:
     shapes_per_chunk: 25
     rows_h_mm: [10, 20, 30, 40]
     retry_rounds: 64
+    method: slabs
+    delta_mm: 0.05
   sweep:
     min_mm: 10
     max_mm: 80

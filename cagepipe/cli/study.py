@@ -138,6 +138,7 @@ def _study_certified_tables(args: argparse.Namespace) -> int:
 
 def _study_certify_design(args: argparse.Namespace) -> int:
     from cagepipe.study.certification.files import certify_file  # the certifier's kernels
+    from cagepipe.study.certification.verdict import PROOF_ONLY
 
     o = study_options(args).certified_design
     g = grid_options(args)
@@ -152,6 +153,7 @@ def _study_certify_design(args: argparse.Namespace) -> int:
         chunk=args.chunk,
         chunk_size=None if args.chunk_size == 0 else args.chunk_size or o.shapes_per_chunk,
         supersample=g.supersample,
+        refinement=replace(PROOF_ONLY, method=o.method, delta_mm=o.delta_mm),
         retry_rounds=o.retry_rounds if args.retry_rounds is None else args.retry_rounds,
     )
     print(json.dumps(summary))

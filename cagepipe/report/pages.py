@@ -286,11 +286,13 @@ def _certified(results: Path) -> list[str]:
 def _certified_design(results: Path) -> list[str]:
     path = results / "study/certified_design/tables/certified_design_rate.csv"
     cols = ["design", "set", "n_shapes", "plain_rate", "certified_rate", "certified_ci_low"]
-    cols += ["certified_ci_high", "certified_rate_upper", "share_undecided", "mean_tried"]
+    cols += ["certified_ci_high", "certified_rate_upper", "share_marginal", "share_undecided"]
+    cols += ["mean_tried"]
     cols += ["max_tried", "median_cpu_ms"]
     return [
         "Per design and set: a shape counts when one of its plain-caged formations is proven a "
-        "cage (`certified_rate`; `certified_rate_upper` counts undecided shapes as caged).",
+        "cage (`certified_rate`; `certified_rate_upper` counts marginal and undecided shapes as "
+        "caged; marginal: a thin escape, for fingers thinner by at most 2δ, and no cage).",
         "",
         *generic_section(path, cols),
     ]

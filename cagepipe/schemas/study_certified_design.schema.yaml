@@ -9,7 +9,7 @@ description: >-
 type: object
 required: [version]
 properties:
-  version: {const: 1, description: format version; readers reject any other}
+  version: {const: 2, description: format version; readers reject any other}
   grid:
     description: the C-space grid the shapes' tests were rerun on (from the shards)
     type: object
@@ -29,4 +29,6 @@ properties:
   chunk: {type: integer, minimum: 0, description: chunk of each set's sample in this file}
   chunk_size: {type: integer, minimum: 1, description: shapes per chunk and set}
   retry_rounds: {type: integer, minimum: 0, description: round budget of the second pass (0 none)}
+  method: {enum: [boxes, slabs], description: the certifier (caging.certify.answers.METHODS)}
+  delta_mm: {type: [number, "null"], description: its tolerance δ (mm; null none)}
   chunks: {type: integer, minimum: 1, description: chunk files joined (shapes.parquet only)}

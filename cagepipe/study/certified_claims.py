@@ -184,7 +184,11 @@ def certified_ratio_claim(
         return "ratio_8_to_3_certified", text, None, "h = 3D/8 is not a row of the certified sample"
     rate = pooled.loc[heights, "rate"]
     low = rate * rows.loc[heights, "share_cage"]
-    high = rate * (rows.loc[heights, "share_cage"] + rows.loc[heights, "share_undecided"])
+    high = rate * (
+        rows.loc[heights, "share_cage"]
+        + rows.loc[heights, "share_undecided"]
+        + rows.loc[heights].get("share_marginal", 0.0)
+    )
     h38 = third[0]
     measured = "; ".join(
         f"h {h:g}: plain {pct(rate[h])}, certified {pct(low[h])}..{pct(high[h])}" for h in heights

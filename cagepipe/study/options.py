@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from cagepipe.caging.certify.answers import METHODS
 from cagepipe.options import require, require_distinct, require_seed
 from cagepipe.study.formations import StudyFormation, study_formations, sweep_formations
 
@@ -70,6 +71,11 @@ class DesignCertifyOptions:
     retry_rounds : int
         Leak refinements of the second pass over a shape's undecided formations when none is a
         proven cage (0, or not above the certifier's default: no second pass).
+    method : str
+        The certifier (`caging.certify.answers.METHODS`): "slabs", the δ-complete θ-slab
+        certifier (cage, escape or marginal), or "boxes".
+    delta_mm : float
+        The tolerance δ (mm): cages hold for fingers thinner by δ (slabs; boxes with δ too).
     """
 
     shapes_per_set: int = 100
@@ -77,9 +83,13 @@ class DesignCertifyOptions:
     shapes_per_chunk: int = 25
     rows_h_mm: tuple[float, ...] = (10.0, 20.0, 30.0, 40.0)
     retry_rounds: int = 64
+    method: str = "slabs"
+    delta_mm: float = 0.05
 
     def __post_init__(self) -> None:
         s = "study.certified_design"
+        require(self.method in METHODS, f"{s}.method", self.method, f"one of {METHODS}")
+        require(self.delta_mm >= 0.01, f"{s}.delta_mm", self.delta_mm, ">= 0.01 mm")
         require(self.shapes_per_set >= 1, f"{s}.shapes_per_set", self.shapes_per_set, ">= 1")
         chunk = self.shapes_per_chunk
         require(chunk >= 1, f"{s}.shapes_per_chunk", chunk, ">= 1")

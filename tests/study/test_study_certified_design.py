@@ -34,6 +34,9 @@ def test_one_proven_cage_makes_the_design_a_cage_and_only_all_escapes_an_escape(
     assert design_proof(["escape", "escape"]) == "escape"
     assert design_proof(["escape", "undecided"]) == "undecided"
     assert design_proof(["undecided"]) == "undecided"
+    assert design_proof(["escape", "marginal"]) == "marginal"  # a thin escape, no cage
+    assert design_proof(["marginal", "undecided"]) == "undecided"
+    assert design_proof(["marginal", "cage"]) == "cage"
     assert design_proof([]) == "escape"  # the plain rule cages the shape with no formation
     with pytest.raises(InputFileError, match=r"unknown answers \['caged'\]"):
         design_proof(["caged"])
@@ -275,7 +278,7 @@ def test_the_sharded_design_certification_equals_the_unsharded_one(tiny_study, t
         # a shape the plain rule does not cage is decided without certifying anything
         assert (one.loc[~one["plain_caged"], "tried"] == 0).all()
         assert (one.loc[~one["plain_caged"], "proof"] == "escape").all()
-    with pytest.raises(InputFileError, match="not version-1 design proofs"):
+    with pytest.raises(InputFileError, match="not version-2 design proofs"):
         read_design_proofs(files["shards"][:1])
 
 
@@ -330,3 +333,23 @@ def test_a_shape_whose_first_plain_cage_is_false_is_caged_by_a_later_proven_cage
         out = certify_designs(sample, results, [one], designs=["basic"], **grid).iloc[0]
         assert out["proof"] == "cage" and out["proof_formation_id"] == real_cage
         assert (out["tried"], out["n_escape"], out["n_cage"]) == (2, 1, 1)
+
+
+def test_the_slab_certifier_decides_every_shape_of_every_design(tiny_study):
+    # δ-complete: cage, escape or marginal for every formation, so no shape stays undecided
+    _, files = tiny_study
+    results = study.read_results(files["shards"])
+    sets = [shapes.read_shape_set(p) for p in files["shapes"]]
+    sample = sample_shapes(results, per_set=4)
+    slabs = Refinement(method="slabs", delta_mm=0.05, polish_levels=0)
+    kw = {"designs": ["basic", "h30"], "finger_radius_mm": 0.0, "grid": GRID, "n_b": 25}
+    out = certify_designs(sample, results, sets, refinement=slabs, **kw)
+    assert set(out["proof"]) <= {"cage", "escape", "marginal"} and (out["n_undecided"] == 0).all()
+    assert (out["proof"] == "cage").any() and (out["passes"] <= 1).all()
+    tried = out["n_cage"] + out["n_escape"] + out["n_marginal"]
+    assert (tried == out["tried"]).all()
+    rates = design_rate_table(out)
+    pooled = rates[rates["set"] == "all"]
+    assert (pooled["share_undecided"] == 0).all()
+    share = pooled["certified_rate"] + pooled["share_marginal"]
+    assert np.allclose(share, pooled["certified_rate_upper"])

@@ -184,6 +184,17 @@ properties:
             type: integer
             minimum: 0
             default: 64
+          method:
+            description: >
+              the certifier: slabs (δ-complete on exact θ-slabs: cage for fingers thinner by
+              delta_mm, exact escape, or marginal; never undecided) or boxes (the refined grids)
+            enum: [slabs, boxes]
+            default: slabs
+          delta_mm:
+            description: the tolerance δ in mm (a cage holds for fingers thinner by δ)
+            type: number
+            minimum: 0.01
+            default: 0.05
       sweep:
         description: the fine sweep of w and h (target sweep)
         type: object

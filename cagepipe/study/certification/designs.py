@@ -15,6 +15,7 @@ proof (`design_proof`) is then
 
 - ``cage``: one formation is a proven cage (column proof_formation_id names it);
 - ``escape``: every plain-caged formation is a proven escape, or the plain rule cages none;
+- ``marginal`` (with a tolerance δ): no cage, at least one marginal and none undecided;
 - ``undecided``: otherwise (no cage proven, at least one formation undecided).
 """
 
@@ -48,7 +49,7 @@ BASIC = "basic"
 
 _ROW = re.compile(r"h(\d+(?:\.\d+)?)")
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 """Version of a design-certification file (metadata key ``cagepipe.certified_design``)."""
 
 DESIGN_COLUMNS = (
@@ -64,6 +65,7 @@ DESIGN_COLUMNS = (
     "tried",
     "n_cage",
     "n_escape",
+    "n_marginal",
     "n_undecided",
     "proof",
     "proof_formation_id",
@@ -77,8 +79,8 @@ DESIGN_COLUMNS = (
 (`BASIC` or 'h30': the one-actuator row at h = 30 mm), h_mm (the row's h; NaN for the basic
 design), set_shapes (shapes of the set: the stratum's size), chunk, n_formations (the design's
 formations tested on the shape), n_caged (of them caged by the plain rule), plain_caged
-(n_caged > 0), tried (formations certified), n_cage / n_escape / n_undecided (their final
-answers), proof (`design_proof`), proof_formation_id (the proven cage, else empty), passes
+(n_caged > 0), tried (formations certified), n_cage / n_escape / n_marginal / n_undecided (their
+final answers), proof (`design_proof`), proof_formation_id (the proven cage, else empty), passes
 (0: nothing to certify, 1, or 2 when the undecided were certified again), retried
 (certifications of the second pass), error (messages of failed certifications, counted as
 undecided), cpu_ms (process CPU time of the shape's design, maps aside) and wall_ms."""
@@ -111,7 +113,8 @@ def design_proof(proofs: Sequence[str]) -> str:
     """A design's proof for a shape from the final answers of its plain-caged formations.
 
     ``cage`` when any is a proven cage, ``escape`` when all are proven escapes (an empty list:
-    the plain rule cages the shape with none), else ``undecided``.
+    the plain rule cages the shape with none), ``marginal`` when the others are, else
+    ``undecided``.
     """
     unknown = set(proofs) - set(PROOFS)
     if unknown:
@@ -120,6 +123,8 @@ def design_proof(proofs: Sequence[str]) -> str:
         return "cage"
     if all(p == "escape" for p in proofs):
         return "escape"
+    if "undecided" not in proofs:
+        return "marginal"
     return "undecided"
 
 

@@ -95,7 +95,8 @@ def certify_file(
     start = time.process_time()
     proofs = certify_designs(part, mine, shape_sets, designs=[design], **kw)
     cpu = time.process_time() - start
-    write_design_proofs(out, proofs, **meta, design=design, **rest)
+    write_design_proofs(out, proofs, **meta, design=design, method=refinement.method,
+                        delta_mm=refinement.delta_mm, **rest)  # fmt: skip
     return {
         "shapes": len(proofs),
         **{p: int((proofs["proof"] == p).sum()) for p in PROOFS},

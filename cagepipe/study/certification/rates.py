@@ -7,9 +7,9 @@ For a design level (the basic design, a row h, a formation) of a set, the certif
 
 the plain rate (`cagepipe.study.tables`) times the share of that level's sampled caged
 verdicts the certifier proves cages (`cagepipe.study.certification.verdicts`); undecided
-verdicts count as escapes, and ``certified_rate_upper = rate × (share_cage +
-share_undecided)`` counts them as cages, so the two bracket the rate the certifier could
-reach. For a formation the product
+(and marginal) verdicts count as escapes, and ``certified_rate_upper = rate × (share_cage +
+share_undecided + share_marginal)`` counts them as cages, so the two bracket the rate the
+certifier could reach. For a formation the product
 estimates the rate of proven cages (each caged shape has one verdict). For a row or the basic
 design it is an approximation: a shape is caged when any of its formations is, and one real
 cage among them suffices (the product, counting each caged shape real with the share of a
@@ -42,6 +42,7 @@ RATE_COLUMNS = (
     "share_cage",
     "share_escape",
     "share_undecided",
+    "share_marginal",
     "cage_ci_low",
     "cage_ci_high",
     "certified_rate",
@@ -68,13 +69,15 @@ def _shares(domain: pd.DataFrame, sizes: pd.Series | None = None) -> dict:
 
 
 def _with_rates(table: pd.DataFrame, shares: list[dict]) -> pd.DataFrame:
-    s = pd.DataFrame(shares, index=table.index).reindex(columns=RATE_COLUMNS[:6])
+    s = pd.DataFrame(shares, index=table.index).reindex(columns=RATE_COLUMNS[:7])
     s["n_certified"] = s["n_certified"].fillna(0).astype(int)
     out = pd.concat([table, s], axis=1)
     out["certified_rate"] = out["rate"] * out["share_cage"]
     out["certified_ci_low"] = out["ci_low"] * out["cage_ci_low"]
     out["certified_ci_high"] = out["ci_high"] * out["cage_ci_high"]
-    out["certified_rate_upper"] = out["rate"] * (out["share_cage"] + out["share_undecided"])
+    out["certified_rate_upper"] = out["rate"] * (
+        out["share_cage"] + out["share_undecided"] + out["share_marginal"]
+    )
     return out
 
 
@@ -141,6 +144,7 @@ DESIGN_RATE_COLUMNS = (
     "plain_ci_high",
     "n_cage",
     "n_escape",
+    "n_marginal",
     "n_undecided",
     "n_error",
     "certified_rate",
@@ -150,6 +154,7 @@ DESIGN_RATE_COLUMNS = (
     "upper_ci_low",
     "upper_ci_high",
     "share_undecided",
+    "share_marginal",
     "mean_tried",
     "max_tried",
     "median_cpu_ms",
@@ -158,9 +163,10 @@ DESIGN_RATE_COLUMNS = (
 )
 """Columns of ``certified_design_rate``: per design and set (and pooled, set 'all'), the
 sampled shapes, the plain rate on them, the counts of each design proof, the design-level
-certified rate (proven cages; undecided as escapes) and its upper value (undecided as cages),
-each with its Wilson 95 % interval, the undecided share, formations certified per shape
-(mean, max) and CPU time per shape (median, p90, total in s). Rates are fractions."""
+certified rate (proven cages; undecided and marginal as escapes) and its upper value (as
+cages), each with its Wilson 95 % interval, the undecided and marginal shares, formations
+certified per shape (mean, max) and CPU time per shape (median, p90, total in s). Rates are
+fractions."""
 
 
 def _share(d: pd.DataFrame, mask: pd.Series) -> tuple[float, float, float]:
@@ -191,6 +197,7 @@ def design_rate_table(proofs: pd.DataFrame) -> pd.DataFrame:
             cage = _share(d, d["proof"] == "cage")
             upper = _share(d, d["proof"] != "escape")
             undecided = _share(d, d["proof"] == "undecided")
+            marginal = _share(d, d["proof"] == "marginal")
             rows.append(
                 {
                     "design": design,
@@ -211,6 +218,7 @@ def design_rate_table(proofs: pd.DataFrame) -> pd.DataFrame:
                     "upper_ci_low": upper[1],
                     "upper_ci_high": upper[2],
                     "share_undecided": undecided[0],
+                    "share_marginal": marginal[0],
                     "mean_tried": float(d["tried"].mean()),
                     "max_tried": int(d["tried"].max()),
                     "median_cpu_ms": float(d["cpu_ms"].median()),

@@ -12,9 +12,9 @@ from cagepipe.errors import CagepipeError, InputFileError
 from cagepipe.geometry.formation import Formation
 from cagepipe.geometry.polygon import Polygon
 
-PROOFS = ("cage", "escape", "undecided")
-"""The certifier's answers; a verdict whose region has no collision-free seed, or whose
-certification failed, counts as 'undecided'."""
+PROOFS = ("cage", "escape", "marginal", "undecided")
+"""The certifier's answers (marginal: with a tolerance δ); a verdict whose region has no
+collision-free seed, or whose certification failed, counts as 'undecided'."""
 
 PROOF_ONLY = Refinement(polish_levels=0)
 """The certifier's default schedule without the polish of a proven cage (margins, not proof)."""
