@@ -5,8 +5,10 @@ from __future__ import annotations
 import argparse
 import json
 from collections.abc import Iterator
+from dataclasses import replace
 
 from cagepipe.caging.certify import certify_verdict
+from cagepipe.caging.certify.answers import METHODS
 from cagepipe.caging.cspace import offline_map
 from cagepipe.caging.regions import cage_test
 from cagepipe.cli.args import (
@@ -80,7 +82,7 @@ def run_cage(args: argparse.Namespace) -> int:
     n_b, certified = g.n_b_boxes, bool(args.certified)
     w, h = args.formation
     omap = offline_map(rectangle(w, h, args.finger_radius), g.grid, supersample=g.supersample)
-    refinement = certify_options(args).refinement
+    refinement = replace(certify_options(args).refinement, method=args.method)
 
     def verdict(polygon) -> dict:
         result = cage_test(polygon, omap, n_b=n_b, certified=certified)
@@ -140,4 +142,12 @@ def _add_cage(sub: argparse._SubParsersAction) -> None:
         help="certify the largest region on refined grids: proof cage | escape | marginal",
     )
     add_certify_arguments(p)
+    p.add_argument(
+        "--method",
+        choices=METHODS,
+        default="boxes",
+        help="the certifier: boxes (refined grids; the proven region's volume) or slabs "
+        "(δ-complete on exact θ-slabs, to --delta-mm or 0.05 mm: cage, escape or marginal, "
+        "never undecided; no region volume)",
+    )
     p.set_defaults(handler=run_cage)

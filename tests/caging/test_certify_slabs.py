@@ -3,6 +3,10 @@ are exact paths, and it never contradicts the box certifier."""
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 import shapely
@@ -163,3 +167,22 @@ def test_a_colliding_configuration_and_a_bad_delta_are_refused():
         certify_slabs(disk(30.0), formation, np.array([25.0, 0.0, 0.0]))
     with pytest.raises(CertifyError, match="delta_mm"):
         certify_slabs(disk(30.0), formation, np.zeros(3), delta_mm=0.0)
+
+
+def test_cli_cage_certify_with_slabs_reports_the_delta_answer(tmp_path):
+    polygon = tmp_path / "disk.json"
+    polygon.write_text(json.dumps(disk(30.0).to_json()))
+    narrow = side_gap_width(30.0, 0.1)  # plain-rule caged: its passage is within a box
+    answers = {}
+    for w in (inside_window(30.0), narrow):
+        out = subprocess.run(
+            [sys.executable, "-m", "cagepipe", "cage", "--polygon", str(polygon),
+             "--formation", f"{w},{H}", "--finger-radius", str(R_F), "--certify",
+             "--method", "slabs"],
+            capture_output=True, text=True, check=True,
+        )  # fmt: skip
+        answers[w] = json.loads(out.stdout)
+    assert answers[inside_window(30.0)]["proof"] == CAGE
+    assert answers[inside_window(30.0)]["certify_delta_mm"] == 0.05
+    assert answers[narrow]["caged"] and answers[narrow]["proof"] == ESCAPE
+    assert 0 < answers[narrow]["escape_gap_mm"] <= 0.12
