@@ -48,7 +48,7 @@ import numpy as np
 import shapely
 
 from cagepipe.caging.certify.answers import CAGE, ESCAPE, MARGINAL, MARGINAL_FACTOR, CertifyError
-from cagepipe.caging.escape import EscapePath, clearance, confirm_path
+from cagepipe.caging.escape import EscapePath, clearance, confirm_path, exact_chain
 from cagepipe.geometry.formation import Formation
 from cagepipe.geometry.polygon import Polygon
 
@@ -56,8 +56,9 @@ _SAGITTA_MM = 1e-3  # an offset's arcs are cut into chords this close to them
 _EPS_MM = 1e-4  # kept beyond the buffers' bounds, for rounding
 _START_SLABS = 72  # 5° each
 _THIN_LEVELS = 2  # a thin chain is sought once the break is this near the floor
-_ESCAPE_ROUNDS = 4  # rounds more for an exact escape once a marginal one is proven
+_ESCAPE_ROUNDS = 12  # rounds more for an exact escape once a marginal one is proven
 _BEYOND_FLOOR = 2  # levels below the floor tried for an exact escape before marginal
+_PUSH_MM = 0.3  # how far a thin path's points may move for the true fingers' exact escape
 _MOST_LEAVES = 200_000  # a guard far above the floor's count (about 10⁴ slabs a turn)
 
 
@@ -144,6 +145,8 @@ class _Slabs:
         e = self.excursion(level)
         if kind == "O":  # A ⊆ {sd ≤ target}
             target = self.r_f - self.delta - e - _EPS_MM
+        elif kind == "S":  # the slice at the middle alone: A ⊇ {sd ≤ r_f}
+            target = self.r_f + _EPS_MM
         else:  # U, T: A ⊇ {sd ≤ target}
             target = self.r_f + e + _EPS_MM - (MARGINAL_FACTOR * self.delta if kind == "T" else 0)
         quad_segs, kappa = _chords(abs(target))
@@ -175,6 +178,8 @@ class _Slabs:
         p = bisect.bisect_left(self.leaves, leaf)
         half = (lo + self.width(level + 1), level + 1, 2 * n + 1)
         self.leaves[p : p + 1] = [(lo, level + 1, 2 * n), half]
+        for kind in "OUTS":  # a split slab's sets are no longer used
+            self._parts.pop((kind, level, n), None)
         if len(self.leaves) > _MOST_LEAVES:
             raise AssertionError("slab partition above its guard")
 
@@ -253,11 +258,14 @@ def _merge_touching(parts: list) -> list:
     return [g[0] if len(g) == 1 else shapely.union_all(g) for g in groups.values()]
 
 
-def _search(slabs: _Slabs, kind: str, start_xy, allowed: set | None) -> list | None:
+def _search(
+    slabs: _Slabs, kind: str, start_xy, allowed: set | None, banned: frozenset = frozenset()
+) -> list | None:
     """Breadth-first search over (leaf position, component) from the component holding
     `start_xy` in the leaf of q, to an outer component; returns the path of nodes (leaf,
     component geometry, crossing point into the next) or None. O: components meet; U:
-    they overlap in an area. `allowed`: leaf keys the search may use (None: all)."""
+    they overlap in an area. `allowed`: leaf keys the search may use (None: all); `banned`:
+    nodes it may not."""
     q_leaf = slabs.leaves[slabs.start]
     parts, _ = slabs.parts(kind, q_leaf)
     point = shapely.Point(start_xy)
@@ -282,10 +290,80 @@ def _search(slabs: _Slabs, kind: str, start_xy, allowed: set | None) -> list | N
             if allowed is not None and other not in allowed:
                 continue
             for n in _edges(slabs, kind, leaf, other)[comp]:
-                if (other, n) not in parent:
+                if (other, n) not in parent and (other, n) not in banned:
                     parent[(other, n)] = node
                     queue.append((other, n))
     return None
+
+
+def _slice_search(slabs: _Slabs, q: np.ndarray) -> list | None:
+    """Breadth-first search over the exact slices at the slabs' middles (S components, free
+    for the true fingers at that θ): within one, a path moves at fixed θ; it turns into the
+    next slab's slice at a point where two U components (free over their whole slabs)
+    overlap. Returns the steps [(leaf, S component, (U component, next leaf, its U
+    component) or None)] from q's slice to the outer S component, or None."""
+    owners: dict = {}
+
+    def owner(leaf) -> list[int]:  # the S component holding each U component
+        if leaf not in owners:
+            parts = slabs.parts("S", leaf)[0]
+            owners[leaf] = [
+                next(n for n, p in enumerate(parts) if p.contains(u.representative_point()))
+                for u in slabs.parts("U", leaf)[0]
+            ]
+        return owners[leaf]
+
+    leaf = slabs.leaves[slabs.start]
+    point = shapely.Point(q[:2])
+    start = next((n for n, u in enumerate(slabs.parts("U", leaf)[0]) if u.contains(point)), None)
+    if start is None:
+        return None
+    node = (leaf, owner(leaf)[start])
+    parent = {node: None}
+    queue = deque([node])
+    while queue:
+        node = queue.popleft()
+        leaf, comp = node
+        if comp == slabs.parts("S", leaf)[1]:
+            steps, turn = [], None
+            while node is not None:
+                steps.append((*node, turn))
+                node, turn = parent[node] or (None, None)
+            return steps[::-1]
+        here = bisect.bisect_left(slabs.leaves, leaf)
+        for step in (-1, 1):
+            other = slabs.leaves[(here + step) % len(slabs.leaves)]
+            edges = _edges(slabs, "U", leaf, other)
+            for u, own in enumerate(owner(leaf)):
+                if own != comp:
+                    continue
+                for v in edges[u]:
+                    nxt = (other, owner(other)[v])
+                    if nxt not in parent:
+                        parent[nxt] = (node, (u, other, v))
+                        queue.append(nxt)
+    return None
+
+
+def _slice_path(slabs: _Slabs, q: np.ndarray, steps: list) -> EscapePath | None:
+    """The exact path of a slice chain (`_slice_search`), checked densely; None when the
+    check fails."""
+    configs = [q.copy()]
+    here = q[:2].copy()
+    for leaf, comp, turn in steps:
+        th = slabs.middle(leaf)
+        configs.append(np.array([here[0], here[1], th]))  # turn in place into the slice
+        if turn is None:
+            goal = np.array(slabs.probe.coords[0])
+        else:
+            u, other, v = turn
+            meet = slabs.parts("U", leaf)[0][u].intersection(slabs.parts("U", other)[0][v])
+            goal = np.array(meet.representative_point().coords[0])
+        for p in _route(slabs.parts("S", leaf)[0][comp], here, goal)[1:]:
+            configs.append(np.array([p[0], p[1], th]))
+        here = goal
+    return confirm_path(_segments(slabs.shape), slabs.offsets, slabs.r_f, slabs.reach,
+                        np.array(configs))  # fmt: skip
 
 
 def _route(polygon, a: np.ndarray, b: np.ndarray) -> list:
@@ -351,13 +429,19 @@ def _escape_path(slabs: _Slabs, q: np.ndarray, path: list, kind: str) -> EscapeP
 
 
 def _thin_answer(slabs: _Slabs, thin: EscapePath, answer) -> SlabCertificate:
-    """MARGINAL with the true fingers' narrowest gap along the thin path; ESCAPE when that
-    is positive and the path is confirmed for the true fingers too."""
-    if thin.narrowest_gap_mm > 0:
-        true = confirm_path(_segments(slabs.shape), slabs.offsets, slabs.r_f, slabs.reach,
-                            thin.configurations)  # fmt: skip
-        if true is not None:
-            return answer(ESCAPE, true)
+    """MARGINAL with the true fingers' narrowest gap along the thin path, unless the path
+    pushed to positive clearance for the true fingers is an exact escape (`escape.
+    exact_chain`: each point moved within _PUSH_MM, θ within _PUSH_MM/reach, to the largest
+    clearance found, the joins checked densely): then ESCAPE."""
+    points = thin.configurations
+    reach = max(slabs.reach, 1e-9)
+    room = np.array([_PUSH_MM, _PUSH_MM, _PUSH_MM / reach])
+    free = np.zeros(len(points), dtype=bool)
+    owner = np.arange(len(points), dtype=np.int64)
+    true, _ = exact_chain(_segments(slabs.shape), slabs.offsets, slabs.r_f, slabs.reach, points,
+                          points - room, points + room, free, owner, every_box=False)  # fmt: skip
+    if true is not None:
+        return answer(ESCAPE, true)
     return answer(MARGINAL, gap_mm=min(thin.narrowest_gap_mm, 0.0))
 
 
@@ -404,9 +488,11 @@ def certify_slabs(
                                float(np.degrees(slabs.width(finest))), slabs.computed,
                                (time.perf_counter() - t0) * 1e3)  # fmt: skip
 
-    thin, rounds_left = None, _ESCAPE_ROUNDS
+    thin, rounds_left, banned = None, _ESCAPE_ROUNDS, set()
     while True:
-        over = _search(slabs, "O", q[:2], None)
+        over = _search(slabs, "O", q[:2], None, frozenset(banned))
+        if over is None and thin is not None:  # every other way is closed
+            return _thin_answer(slabs, thin, answer)
         if over is None:
             return answer(CAGE)
         under, broken = _chain_along(slabs, "U", q, over)
@@ -414,12 +500,20 @@ def certify_slabs(
             escape = _escape_path(slabs, q, under, "U")
             if escape is not None:
                 return answer(ESCAPE, escape)
+        if thin is not None:  # the exact escape may translate through a passage elsewhere
+            steps = _slice_search(slabs, q)
+            escape = None if steps is None else _slice_path(slabs, q, steps)
+            if escape is not None:
+                return answer(ESCAPE, escape)
         leaves = [leaf for leaf, _ in over]
         near = leaves[max(broken - 1, 0) : broken + 2]
         if thin is None and max(leaf[1] for leaf in near) + _THIN_LEVELS >= slabs.floor:
             chain, _ = _chain_along(slabs, "T", q, over)
             thin = None if chain is None else _escape_path(slabs, q, chain, "T")
-        if thin is not None:  # marginal proven: a few rounds more for an exact escape
+            if thin is not None and broken > 0:  # marginal proven: now seek other ways
+                banned.update(over[max(broken - 1, 1) : broken + 2])
+                continue
+        if thin is not None:  # a few rounds more for an exact escape
             rounds_left -= 1
             if rounds_left < 0:
                 return _thin_answer(slabs, thin, answer)
@@ -462,7 +556,8 @@ def _chain_along(slabs: _Slabs, kind: str, q: np.ndarray, over: list) -> tuple[l
                     reached[(leaf, n)] = node
         if not reached:
             return None, j
-        chain.update(reached)
+        for node, before in reached.items():  # the first way to a node stays: no cycles
+            chain.setdefault(node, before)
         current = reached
     outer = slabs.parts(kind, over[-1][0])[1]
     end = (over[-1][0], outer)
