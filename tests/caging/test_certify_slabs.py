@@ -13,7 +13,8 @@ import shapely
 
 from cagepipe.caging.certify import CAGE, ESCAPE, MARGINAL, MARGINAL_FACTOR, CertifyError, certify
 from cagepipe.caging.certify.answers import Refinement
-from cagepipe.caging.certify.slabs import _Slabs, certify_slabs
+from cagepipe.caging.certify.slab_sets import Slabs
+from cagepipe.caging.certify.slabs import certify_slabs
 from cagepipe.caging.clearance import optimal_configuration
 from cagepipe.caging.cspace import Grid, offline_map
 from cagepipe.caging.regions import cage_test
@@ -122,7 +123,7 @@ def test_offsets_of_the_object_bound_its_signed_distance_as_the_slabs_assume():
     sd = shapely.distance(shape.geometry.boundary, shapely.points(pts))
     sd = np.where(shapely.contains_xy(shape.geometry, pts[:, 0], pts[:, 1]), -sd, sd)
     for r_f in (0.0, 5.0):
-        slabs = _Slabs(shape, rectangle(48, 30, r_f), 0.05)
+        slabs = Slabs(shape, rectangle(48, 30, r_f), 0.05)
         for level in range(0, slabs.floor + 1, 2):
             e = slabs.excursion(level)
             for kind, target in (("O", r_f - 0.05 - e), ("U", r_f + e), ("T", r_f + e - 0.1)):
