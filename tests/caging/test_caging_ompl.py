@@ -27,8 +27,11 @@ CAGED_BUDGET_S = 0.3
 ESCAPE_BUDGET_S = 3.0
 SHAPES = 24
 # default-rule regions that OMPL escapes from: seed 5 with 64 x 30 mm, r_f = 5 mm has a
-# 553-box region at 150 x 150 x 144 that shrinks to 2 boxes at 300 x 300 x 288
-FALSE_CAGES = {5}
+# 553-box region at 150 x 150 x 144 that shrinks to 2 boxes at 300 x 300 x 288; seed 0 with
+# 32 x 20 mm point fingers (a 97-box region) has an exact escape with a 0.37 mm gap (the box
+# certifier proves it; RRTConnect finds it in 4 of 5 seeds within 3 s, and the 0.3 s budget
+# of the no-escape check made that check pass only when it missed it)
+FALSE_CAGES = {0, 5}
 
 
 def disk(radius_mm: float, centre=(0.0, 0.0), n: int = 64) -> Polygon:
