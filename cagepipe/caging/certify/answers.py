@@ -220,11 +220,20 @@ class Certificate:
             "certified_region_volume_mm2_rad": self.region_volume_mm2_rad,
             "certify_ms": round(self.elapsed_ms, 3),
         }
-        if self.delta_mm is not None:
-            out["certify_delta_mm"] = self.delta_mm
-        if self.marginal_gap_mm is not None:
-            out["marginal_gap_mm"] = self.marginal_gap_mm
-        if self.escape is not None:
-            out["escape_gap_mm"] = self.escape.narrowest_gap_mm
-            out["escape_gap_at"] = [float(v) for v in self.escape.narrowest_at]
-        return out
+        return {**out, **answer_fields(self.delta_mm, self.marginal_gap_mm, self.escape)}
+
+
+def answer_fields(
+    delta_mm: float | None, marginal_gap_mm: float | None, escape: EscapePath | None
+) -> dict:
+    """The tolerance, a marginal answer's gap and an escape's narrowest gap (and where) as
+    `cage --certify` names them, those that are set."""
+    out = {}
+    if delta_mm is not None:
+        out["certify_delta_mm"] = delta_mm
+    if marginal_gap_mm is not None:
+        out["marginal_gap_mm"] = marginal_gap_mm
+    if escape is not None:
+        out["escape_gap_mm"] = escape.narrowest_gap_mm
+        out["escape_gap_at"] = [float(v) for v in escape.narrowest_at]
+    return out

@@ -46,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from cagepipe.caging.certify.answers import CAGE, ESCAPE, MARGINAL, CertifyError
+from cagepipe.caging.certify.answers import CAGE, ESCAPE, MARGINAL, CertifyError, answer_fields
 from cagepipe.caging.certify.slab_paths import (
     chain_path,
     pushed,
@@ -97,16 +97,10 @@ class SlabCertificate:
         """The answer's fields as `cage --certify` names them."""
         out = {
             "proof": self.proof,
-            "certify_delta_mm": self.delta_mm,
             "certified_resolution_deg": self.finest_deg,
             "certify_ms": round(self.elapsed_ms, 3),
         }
-        if self.marginal_gap_mm is not None:
-            out["marginal_gap_mm"] = self.marginal_gap_mm
-        if self.escape is not None:
-            out["escape_gap_mm"] = self.escape.narrowest_gap_mm
-            out["escape_gap_at"] = [float(v) for v in self.escape.narrowest_at]
-        return out
+        return {**out, **answer_fields(self.delta_mm, self.marginal_gap_mm, self.escape)}
 
 
 def _search(
