@@ -28,9 +28,10 @@ signed distance sd (mm, negative inside):
 Between the O search and the split, a chain of T components (U's bound for fingers thinner
 by c·δ) through the O path, once the break is near the floor, proves the marginal answer
 early (its path is checked densely for those fingers). Then other ways are sought for the
-exact escape, a few rounds more: the O search with that pinch banned, the exact slices at the
-slabs' middles (a path that translates through a passage at fixed θ, turning where two U
-components overlap), and the thin path pushed to positive clearance.
+exact escape, a few rounds more: the O search with each spent pinch banned (all of them
+allowed again when nothing else is left), the O path's slabs split down to _ESCAPE_LEVEL,
+the exact slices at the slabs' middles (a path that translates through a passage at fixed
+θ, turning where two U components overlap), and the thin path pushed to positive clearance.
 
 The slabs and their polygon sets are `slab_sets`; the exact paths through them
 `slab_paths`.
@@ -61,6 +62,7 @@ from cagepipe.geometry.polygon import Polygon
 
 _THIN_LEVELS = 2  # a thin chain is sought once the break is this near the floor
 _ESCAPE_ROUNDS = 12  # rounds more for an exact escape once a marginal one is proven
+_ESCAPE_LEVEL = 3  # once a thin escape is proven, the O path's slabs are split down to this
 _BEYOND_FLOOR = 2  # levels below the floor tried for an exact escape before marginal
 
 
@@ -187,8 +189,9 @@ def certify_slabs(
     thin, rounds_left, banned = None, _ESCAPE_ROUNDS, set()
     while True:
         over = _search(slabs, "O", q[:2], None, frozenset(banned))
-        if over is None and thin is not None:  # every other way is closed
-            return _thin_answer(slabs, thin, answer)
+        if over is None and banned:  # no other way: back to the banned ones, finer
+            banned.clear()
+            over = _search(slabs, "O", q[:2], None)
         if over is None:
             return answer(CAGE)
         under, broken = _chain_along(slabs, "U", q, over)
@@ -214,6 +217,8 @@ def certify_slabs(
             if rounds_left < 0:
                 return _thin_answer(slabs, thin, answer)
         coarse = sorted({leaf for leaf in near if not slabs.at_floor(leaf[1])})
+        if thin is not None:  # an exact escape may turn along the way: finer slabs there too
+            coarse = sorted({*coarse, *(leaf for leaf in leaves if leaf[1] < _ESCAPE_LEVEL)})
         if not coarse:  # the break is at the floor: any coarse slab of the path
             coarse = sorted({leaf for leaf in leaves if not slabs.at_floor(leaf[1])})
         if not coarse:
@@ -221,6 +226,9 @@ def certify_slabs(
             # slabs at the break may still find the exact one
             coarse = sorted({leaf for leaf in near if leaf[1] < slabs.floor + _BEYOND_FLOOR})
             if not coarse and thin is not None:
+                if broken > 0 and rounds_left > 0:  # this way is spent: seek another
+                    banned.update(over[max(broken - 1, 1) : broken + 2])
+                    continue
                 return _thin_answer(slabs, thin, answer)
             if not coarse:
                 return answer(MARGINAL, gap_mm=min(slabs.gap_bound(leaf[1]) for leaf in leaves))
