@@ -28,10 +28,14 @@ _MOST_LEAVES = 200_000  # a guard far above the floor's count (about 10⁴ slabs
 
 
 class Slabs:
-    """The slab partition of one certification: leaves (level, index) covering the turn in
-    order, and each leaf's O and U components, computed on first use."""
+    """The slab partition of one certification of a configuration at θ = `theta_rad`:
+    leaves (level, index) covering the turn in order, and each leaf's O, U, T and S
+    components, computed on first use."""
 
-    def __init__(self, polygon: Polygon, formation: Formation, delta_mm: float) -> None:
+    def __init__(
+        self, polygon: Polygon, formation: Formation, delta_mm: float, theta_rad: float = 0.0
+    ) -> None:
+        self.theta = theta_rad
         self.shape = shapely.force_2d(polygon.geometry)
         self.offsets = np.asarray(formation.offsets_mm, dtype=np.float64)
         self.r_f = formation.finger_radius_mm
@@ -86,6 +90,11 @@ class Slabs:
 
     def middle(self, leaf: tuple) -> float:
         return leaf[0] + 0.5 * self.width(leaf[1])
+
+    @property
+    def start(self) -> int:
+        """Index in `leaves` of the leaf holding the certified configuration's θ."""
+        return self.position(self.theta)
 
     def position(self, theta: float) -> int:
         """Index in `leaves` of the leaf holding θ (rad)."""

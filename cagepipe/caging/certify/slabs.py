@@ -105,17 +105,13 @@ class SlabCertificate:
         return {**out, **answer_fields(self.delta_mm, self.marginal_gap_mm, self.escape)}
 
 
-def _search(
-    slabs: Slabs, kind: str, start_xy, allowed: set | None, banned: frozenset = frozenset()
-) -> list | None:
-    """Breadth-first search over (leaf position, component) from the component holding
-    `start_xy` in the leaf of q, to an outer component; returns the path of nodes (leaf,
-    component geometry, crossing point into the next) or None. O: components meet; U:
-    they overlap in an area. `allowed`: leaf keys the search may use (None: all); `banned`:
-    nodes it may not."""
+def _over_path(slabs: Slabs, q: np.ndarray, banned: frozenset = frozenset()) -> list | None:
+    """Breadth-first search over O nodes (leaf, component) from the component holding q in
+    its slab to an outer one, through components of adjacent slabs that meet and around the
+    `banned` nodes; returns the path of nodes or None."""
     q_leaf = slabs.leaves[slabs.start]
-    parts, _ = slabs.parts(kind, q_leaf)
-    point = shapely.Point(start_xy)
+    parts, _ = slabs.parts("O", q_leaf)
+    point = shapely.Point(q[:2])
     first = next((n for n, p in enumerate(parts) if p.contains(point)), None)
     if first is None:
         return None
@@ -125,7 +121,7 @@ def _search(
     while queue:
         node = queue.popleft()
         leaf, comp = node
-        if comp == slabs.parts(kind, leaf)[1]:
+        if comp == slabs.parts("O", leaf)[1]:
             path = []
             while node is not None:
                 path.append(node)
@@ -134,9 +130,7 @@ def _search(
         here = bisect.bisect_left(slabs.leaves, leaf)
         for step in (-1, 1):
             other = slabs.leaves[(here + step) % len(slabs.leaves)]
-            if allowed is not None and other not in allowed:
-                continue
-            for n in edges(slabs, kind, leaf, other)[comp]:
+            for n in edges(slabs, "O", leaf, other)[comp]:
                 if (other, n) not in parent and (other, n) not in banned:
                     parent[(other, n)] = node
                     queue.append((other, n))
@@ -172,9 +166,8 @@ def certify_slabs(
             f"configuration {q.tolist()} collides with the polygon (clearance {gap:.4f} mm); "
             f"only a collision-free configuration can be certified"
         )
-    slabs = Slabs(polygon, formation, float(delta_mm))
+    slabs = Slabs(polygon, formation, float(delta_mm), float(q[2]))
     while True:  # q's slab narrow enough that q's (x, y) lies in its U set
-        slabs.start = slabs.position(q[2])
         leaf = slabs.leaves[slabs.start]
         if 2 * slabs.excursion(leaf[1]) + 0.01 < gap or slabs.at_floor(leaf[1]):
             break
@@ -188,10 +181,10 @@ def certify_slabs(
 
     thin, rounds_left, banned = None, _ESCAPE_ROUNDS, set()
     while True:
-        over = _search(slabs, "O", q[:2], None, frozenset(banned))
+        over = _over_path(slabs, q, frozenset(banned))
         if over is None and banned:  # no other way: back to the banned ones, finer
             banned.clear()
-            over = _search(slabs, "O", q[:2], None)
+            over = _over_path(slabs, q)
         if over is None:
             return answer(CAGE)
         under, broken = _chain_along(slabs, "U", q, over)
@@ -234,7 +227,6 @@ def certify_slabs(
                 return answer(MARGINAL, gap_mm=min(slabs.gap_bound(leaf[1]) for leaf in leaves))
         for leaf in coarse:
             slabs.split(leaf)
-        slabs.start = slabs.position(q[2])
 
 
 def _chain_along(slabs: Slabs, kind: str, q: np.ndarray, over: list) -> tuple[list | None, int]:
