@@ -73,7 +73,7 @@ def chain_path(slabs: Slabs, q: np.ndarray, path: list, kind: str) -> EscapePath
             configs.append(np.array([p[0], p[1], th]))
         here = goal
     thinner = MARGINAL_FACTOR * slabs.delta if kind == "T" else 0.0
-    path = confirm_path(ring_segments(slabs.shape), slabs.offsets, slabs.r_f - thinner, slabs.reach,
+    path = confirm_path(slabs.segments, slabs.offsets, slabs.r_f - thinner, slabs.reach,
                         np.array(configs))  # fmt: skip
     if path is None or not thinner:
         return path
@@ -146,7 +146,7 @@ def slice_path(slabs: Slabs, q: np.ndarray, steps: list) -> EscapePath | None:
         for p in route(slabs.parts("S", leaf)[0][comp], here, goal)[1:]:
             configs.append(np.array([p[0], p[1], th]))
         here = goal
-    return confirm_path(ring_segments(slabs.shape), slabs.offsets, slabs.r_f, slabs.reach,
+    return confirm_path(slabs.segments, slabs.offsets, slabs.r_f, slabs.reach,
                         np.array(configs))  # fmt: skip
 
 
@@ -158,16 +158,7 @@ def pushed(slabs: Slabs, thin: EscapePath) -> EscapePath | None:
     room = np.array([_PUSH_MM, _PUSH_MM, _PUSH_MM / max(slabs.reach, 1e-9)])
     free = np.zeros(len(points), dtype=bool)
     owner = np.arange(len(points), dtype=np.int64)
-    true, _ = exact_chain(ring_segments(slabs.shape), slabs.offsets, slabs.r_f, slabs.reach,
+    true, _ = exact_chain(slabs.segments, slabs.offsets, slabs.r_f, slabs.reach,
                           points, points - room, points + room, free, owner,
                           every_box=False)  # fmt: skip
     return true
-
-
-def ring_segments(shape) -> np.ndarray:
-    """Ring edges (M, 4) of a shapely polygon set."""
-    rings = []
-    for part in shapely.get_parts(shape):
-        rings.append(np.asarray(part.exterior.coords)[:, :2])
-        rings.extend(np.asarray(r.coords)[:, :2] for r in part.interiors)
-    return np.ascontiguousarray(np.concatenate([np.hstack([r[:-1], r[1:]]) for r in rings]))

@@ -18,6 +18,7 @@ import numpy as np
 import shapely
 
 from cagepipe.caging.certify.answers import MARGINAL_FACTOR
+from cagepipe.caging.certify.field import geometry
 from cagepipe.geometry.formation import Formation
 from cagepipe.geometry.polygon import Polygon
 
@@ -37,6 +38,7 @@ class Slabs:
     ) -> None:
         self.theta = theta_rad
         self.shape = shapely.force_2d(polygon.geometry)
+        self.segments = geometry(polygon, formation).segments  # for the exact path checks
         self.offsets = np.asarray(formation.offsets_mm, dtype=np.float64)
         self.r_f = formation.finger_radius_mm
         self.reach = formation.reach_mm

@@ -51,7 +51,6 @@ from cagepipe.caging.certify.answers import CAGE, ESCAPE, MARGINAL, CertifyError
 from cagepipe.caging.certify.slab_paths import (
     chain_path,
     pushed,
-    ring_segments,
     slice_path,
     slice_search,
 )
@@ -158,15 +157,13 @@ def certify_slabs(
     q = np.asarray(q, dtype=np.float64)
     if q.shape != (3,) or not np.all(np.isfinite(q)):
         raise CertifyError(f"configuration must be 3 finite numbers (x_mm, y_mm, θ_rad), got {q}")
-    segs = ring_segments(shapely.force_2d(polygon.geometry))
-    offsets = np.asarray(formation.offsets_mm, dtype=np.float64)
-    gap = clearance(segs, offsets, formation.finger_radius_mm, *q)
+    slabs = Slabs(polygon, formation, float(delta_mm), float(q[2]))
+    gap = clearance(slabs.segments, slabs.offsets, slabs.r_f, *q)
     if gap <= 0:
         raise CertifyError(
             f"configuration {q.tolist()} collides with the polygon (clearance {gap:.4f} mm); "
             f"only a collision-free configuration can be certified"
         )
-    slabs = Slabs(polygon, formation, float(delta_mm), float(q[2]))
     while True:  # q's slab narrow enough that q's (x, y) lies in its U set
         leaf = slabs.leaves[slabs.start]
         if 2 * slabs.excursion(leaf[1]) + 0.01 < gap or slabs.at_floor(leaf[1]):
